@@ -88,6 +88,22 @@ typedef enum ko_dreason {
 
 const char *ko_dreason_token(int r);
 
+/* How a design's first frame was assembled.  X(name, token) */
+#define KO_ASSEMBLY_LIST(X)                                                    \
+    X(KO_ASSEMBLY_NONE, "none")       /* not assembled (or no sweep) */      \
+    X(KO_ASSEMBLY_WARM, "warm_start") /* from the nominal's first frame */   \
+    X(KO_ASSEMBLY_GUESS, "initial_guess") /* from solver.initial_guess */    \
+    X(KO_ASSEMBLY_HOMOTOPY, "homotopy")   /* nominal -> candidate path */    \
+    X(KO_ASSEMBLY_MULTISTART, "multistart")
+
+#define KO_ASSEMBLY_ENUM_(name, tok) name,
+typedef enum ko_assembly {
+    KO_ASSEMBLY_LIST(KO_ASSEMBLY_ENUM_) KO_ASSEMBLY_COUNT
+} ko_assembly;
+#undef KO_ASSEMBLY_ENUM_
+
+const char *ko_assembly_token(int a);
+
 typedef struct ko_design_def {
     int nvars;
     ko_design_var vars[KO_MAX_DVARS];
@@ -130,6 +146,10 @@ typedef struct ko_design_eval {
     int reason;               /* ko_dreason */
     char detail[256];         /* human explanation when infeasible */
     size_t nconverged;        /* frames converged */
+    size_t nfailed;           /* frames tried that failed (the frames
+                                 after a sweep's stop were not reached:
+                                 nframes - nconverged - nfailed) */
+    int assembly;             /* ko_assembly: how frame 0 was found */
 } ko_design_eval;
 
 /*

@@ -20,8 +20,8 @@ static int find_var(const ko_design_def *d, const char *key, size_t len)
     return -1;
 }
 
-static void write_csv(FILE *fp, const ko_design_def *d, const double *v,
-                      const ko_design_eval *e)
+static void write_csv(FILE *fp, const ko_design_def *d, size_t nframes,
+                      const double *v, const ko_design_eval *e)
 {
     ko_csv c;
     ko_csv_init(&c, fp, KO_CSV_DIGITS_EXACT);
@@ -35,6 +35,8 @@ static void write_csv(FILE *fp, const ko_design_def *d, const double *v,
     for (int j = 0; j < d->ncons; j++)
         ko_csv_field_str(&c, d->cons_names[j]);
     ko_csv_field_str(&c, "frames_converged");
+    ko_csv_field_str(&c, "frames_not_reached");
+    ko_csv_field_str(&c, "assembly");
     ko_csv_field_str(&c, "detail");
     ko_csv_row_end(&c);
     ko_csv_row_begin(&c);
@@ -47,6 +49,8 @@ static void write_csv(FILE *fp, const ko_design_def *d, const double *v,
     for (int j = 0; j < d->ncons; j++)
         ko_csv_field_num(&c, e->cons[j], 0);
     ko_csv_field_int(&c, (long long)e->nconverged);
+    ko_csv_field_int(&c, (long long)(nframes - e->nconverged - e->nfailed));
+    ko_csv_field_str(&c, ko_assembly_token(e->assembly));
     ko_csv_field_str(&c, e->detail);
     ko_csv_row_end(&c);
 }
@@ -83,8 +87,13 @@ static void write_json(FILE *fp, const ko_problem *p, const double *v,
         fputs(": ", fp);
         ko_json_num(fp, e->cons[j]);
     }
-    fprintf(fp, "}, \"frames\": %zu, \"frames_converged\": %zu}\n", p->nframes,
-            e->nconverged);
+    fprintf(fp,
+            "}, \"frames\": %zu, \"frames_converged\": %zu, "
+            "\"frames_failed\": %zu, \"frames_not_reached\": %zu, "
+            "\"assembly\": \"%s\"}\n",
+            p->nframes, e->nconverged, e->nfailed,
+            p->nframes - e->nconverged - e->nfailed,
+            ko_assembly_token(e->assembly));
 }
 
 int ko_cmd_evaluate(int argc, char *const *argv, FILE *out, FILE *err)
@@ -208,7 +217,7 @@ int ko_cmd_evaluate(int argc, char *const *argv, FILE *out, FILE *err)
     if (json)
         write_json(fp, p, v, &e);
     else
-        write_csv(fp, d, v, &e);
+        write_csv(fp, d, p->nframes, v, &e);
     if (af) {
         st = ko_afile_commit(af, msg, sizeof msg);
         af = NULL;

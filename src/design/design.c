@@ -26,6 +26,17 @@ const char *ko_dreason_token(int r)
     return (r >= 0 && r < KO_DREASON_COUNT) ? dreason_tokens[r] : "unknown";
 }
 
+static const char *const assembly_tokens[] = {
+#define KO_ASSEMBLY_TOK_(name, tok) tok,
+    KO_ASSEMBLY_LIST(KO_ASSEMBLY_TOK_)
+#undef KO_ASSEMBLY_TOK_
+};
+
+const char *ko_assembly_token(int a)
+{
+    return (a >= 0 && a < KO_ASSEMBLY_COUNT) ? assembly_tokens[a] : "unknown";
+}
+
 struct ko_design_ws {
     void *params;     /* the candidate's parameters */
     ko_frame *frames; /* nframes */
@@ -36,6 +47,7 @@ struct ko_design_ws {
     double lb[KO_MAX_X], ub[KO_MAX_X]; /* its unknowns' bounds */
     int curv_gain;                     /* curvature sign changes gained */
     /* gradient scratch, allocated at the first ko_design_gradient */
+    void *hparams;     /* a design on the homotopy path (first assembly) */
     void *gparams;     /* a perturbed design's parameters */
     ko_frame *gframes; /* its linearised frames (nframes) */
     double *glu;       /* per frame: LU of J_x (nx*nx), 1/diag (nx),
@@ -65,6 +77,7 @@ void ko_design_ws_destroy(ko_design_ws *ws)
         return;
     free(ws->params);
     free(ws->frames);
+    free(ws->hparams);
     free(ws->gparams);
     free(ws->gframes);
     free(ws->glu);
@@ -183,6 +196,132 @@ static void set_infeasible(ko_design_eval *e, int reason, const char *detail)
     }
 }
 
+/*
+ * First assembly by homotopy from the nominal design, whose first frame
+ * (x0_warm) is known: the design moves along the straight line
+ * v(s) = v0 + s (v - v0), s from 0 to 1, and Newton follows the root of
+ * the first frame from each design on the line to the next, from a secant
+ * predictor.  It finds the root that is connected to the nominal one,
+ * where a start from the nominal root itself (a far guess for a design
+ * far from nominal) lets the Levenberg-Marquardt iteration stall in a
+ * local minimum of the residual: a strongly bulged trochlea does that.
+ * Steps start at 1/8, halve on failure (down to 1/1024) and double after
+ * a success (up to 1/4), with at most HOMOTOPY_SOLVES Newton solves.  The
+ * path depends only on v and the problem: never on the thread or on the
+ * designs evaluated before.  Returns 1 with x the root for v, 0 when the
+ * path could not be followed, or < 0 (no memory, a fatal model error).
+ */
+enum { HOMOTOPY_SOLVES = 48 };
+
+static int assemble_homotopy(const ko_problem *p, const double *v,
+                             ko_design_ws *ws, const ko_solver_opts *so,
+                             double *x)
+{
+    const ko_design_def *d = p->design;
+    const int nx = p->cls->nx;
+    double v0[KO_MAX_DVARS], vs[KO_MAX_DVARS];
+    double xa[KO_MAX_X], xb[KO_MAX_X], xt[KO_MAX_X];
+    double sa = -1.0, sb = 0.0, ds = 0.125;
+    char err[256];
+
+    if (!ws->hparams && !(ws->hparams = malloc(p->cls->params_size)))
+        return KO_ERR_NOMEM;
+    ko_design_nominal(p, v0);
+    memcpy(xb, d->x0_warm, (size_t)nx * sizeof *xb);
+    for (int solves = 0; solves < HOMOTOPY_SOLVES && sb < 1.0; solves++) {
+        double s = sb + ds >= 1.0 ? 1.0 : sb + ds, fq;
+        for (int i = 0; i < d->nvars; i++)
+            vs[i] = s == 1.0 ? v[i] : v0[i] + s * (v[i] - v0[i]);
+        int ok = 0;
+        ko_model *m = NULL;
+        if (apply_design(p, vs, ws->hparams, &fq, err, sizeof err) == KO_OK) {
+            int st = ko_model_create(p->cls, ws->hparams, &m, err, sizeof err);
+            if (st == KO_ERR_NOMEM)
+                return st;
+            if (st == KO_OK) {
+                double lb[KO_MAX_X], ub[KO_MAX_X];
+                ko_solve_info info;
+                m->cls->bounds(m->self, lb, ub);
+                for (int i = 0; i < nx; i++) {
+                    double t = xb[i];
+                    if (sa >= 0.0)
+                        t += (s - sb) / (sb - sa) * (xb[i] - xa[i]);
+                    xt[i] = t < lb[i] ? lb[i] : t > ub[i] ? ub[i] : t;
+                }
+                st = ko_newton_solve(m, p->theta[0], fq, p->weights, lb, ub, xt,
+                                     so, &info);
+                ko_model_destroy(m);
+                if (st < 0)
+                    return st;
+                ok = info.converged;
+            }
+        }
+        if (ok) {
+            sa = sb;
+            memcpy(xa, xb, sizeof xa);
+            sb = s;
+            memcpy(xb, xt, sizeof xb);
+            ds = fmin(2.0 * ds, 0.25);
+        } else if ((ds *= 0.5) < 1.0 / 256.0) {
+            return 0;
+        }
+    }
+    if (sb < 1.0)
+        return 0;
+    memcpy(x, xb, (size_t)nx * sizeof *x);
+    return 1;
+}
+
+/*
+ * First assembly by a small deterministic multistart: Levenberg-Marquardt
+ * from MULTISTARTS guesses that spread the contact unknowns (those bounded
+ * by the ends of a surface) over the inner 80 % of their ranges on a
+ * Kronecker lattice, the other unknowns from the nominal design's first
+ * frame, then Newton to polish.  The first start that converges wins.
+ * Same returns as assemble_homotopy.
+ */
+enum { MULTISTARTS = 4, MULTISTART_LM = 50 };
+
+static int assemble_multistart(const ko_problem *p, const ko_model *m,
+                               double fq, const ko_solver_opts *so, double *x)
+{
+    static const double step[4] = {0.6180339887498949, 0.7548776662466927,
+                                   0.5698402909980532, 0.4142135623730951};
+    const int nx = p->cls->nx;
+    const int *br = p->cls->bound_reason;
+    double lb[KO_MAX_X], ub[KO_MAX_X], xt[KO_MAX_X];
+    ko_solver_opts lo = *so;
+
+    if (!br)
+        return 0;
+    lo.assembly_iter = MULTISTART_LM;
+    m->cls->bounds(m->self, lb, ub);
+    for (int j = 0; j < MULTISTARTS; j++) {
+        ko_solve_info info;
+        int c = 0;
+        memcpy(xt, p->design->x0_warm, (size_t)nx * sizeof *xt);
+        for (int i = 0; i < nx; i++) {
+            if (br[i] == KO_REASON_OK || !isfinite(lb[i]) || !isfinite(ub[i]))
+                continue;
+            double u = 0.5 + j * step[c++ % 4];
+            xt[i] = lb[i] + (0.1 + 0.8 * (u - floor(u))) * (ub[i] - lb[i]);
+        }
+        int st = ko_lm_solve(m, p->theta[0], fq, p->weights, lb, ub, xt, &lo,
+                             &info);
+        if (st < 0)
+            return st;
+        st = ko_newton_solve(m, p->theta[0], fq, p->weights, lb, ub, xt, so,
+                             &info);
+        if (st < 0)
+            return st;
+        if (info.converged) {
+            memcpy(x, xt, (size_t)nx * sizeof *x);
+            return 1;
+        }
+    }
+    return 0;
+}
+
 static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
                     const double *x0, ko_design_eval *e)
 {
@@ -228,6 +367,7 @@ static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
         so.assembly_iter = 200;
     st = ko_sweep_run(m, p->theta, NULL, fq, p->nframes, x0, p->weights, &so,
                       ws->frames, &stats);
+    e->assembly = x0 == p->x0 ? KO_ASSEMBLY_GUESS : KO_ASSEMBLY_WARM;
     if (st == KO_OK && stats.first_failed == 0 && x0 != p->x0 &&
         !ko_model_is_bound_reason(p->cls, ws->frames[0].reason)) {
         /* the warm start did not assemble this design: the problem's own
@@ -235,7 +375,35 @@ static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
          * contact ran off a surface, which no initial guess changes) */
         st = ko_sweep_run(m, p->theta, NULL, fq, p->nframes, p->x0, p->weights,
                           &so, ws->frames, &stats);
+        e->assembly = KO_ASSEMBLY_GUESS;
     }
+    if (st == KO_OK && stats.first_failed == 0 && d->prepared) {
+        /* neither start assembled it: follow the root from the nominal
+         * design (a bound reason included: the contact may run off a
+         * surface only at the far guess) */
+        double xh[KO_MAX_X];
+        st = assemble_homotopy(p, v, ws, &so, xh);
+        if (st == 1) {
+            st = ko_sweep_run(m, p->theta, NULL, fq, p->nframes, xh,
+                              p->weights, &so, ws->frames, &stats);
+            e->assembly = KO_ASSEMBLY_HOMOTOPY;
+        } else if (st == 0) {
+            st = KO_OK;
+        }
+    }
+    if (st == KO_OK && stats.first_failed == 0 && d->prepared) {
+        double xm[KO_MAX_X];
+        st = assemble_multistart(p, m, fq, &so, xm);
+        if (st == 1) {
+            st = ko_sweep_run(m, p->theta, NULL, fq, p->nframes, xm,
+                              p->weights, &so, ws->frames, &stats);
+            e->assembly = KO_ASSEMBLY_MULTISTART;
+        } else if (st == 0) {
+            st = KO_OK;
+        }
+    }
+    if (st == KO_OK && stats.first_failed == 0)
+        e->assembly = KO_ASSEMBLY_NONE;
     ko_model_destroy(m);
     if (st != KO_OK)
         return st;
@@ -243,8 +411,18 @@ static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
     ws->nconverged = stats.first_failed; /* the leading converged run */
 
     int c = 0;
-    size_t nfailed = stats.nframes - stats.nconverged;
+    /* frames that were tried and failed (a sweep stops at its first
+     * failure: the frames after it were not reached, not failed) */
+    size_t nfailed = 0;
+    for (size_t k = 0; k < stats.nframes; k++)
+        nfailed += !ws->frames[k].converged &&
+                   ws->frames[k].reason != KO_REASON_NOT_REACHED;
+    e->nfailed = nfailed;
     e->cons[c++] = nfailed ? -(double)nfailed : 0.0; /* not -0 */
+    /* The margins hold over the whole range or are not known: over the
+     * frames before a failure they would promise what the rest may break,
+     * so a stopped sweep leaves them empty (NaN). */
+    const int whole = stats.nconverged == stats.nframes;
     if (stats.nconverged < stats.nframes) {
         const ko_frame *f = &ws->frames[stats.first_failed];
         snprintf(msg, sizeof msg,
@@ -261,7 +439,7 @@ static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
         if (br[i] == KO_REASON_OK)
             continue;
         double mmin = HUGE_VAL;
-        for (size_t k = 0; k < p->nframes; k++) {
+        for (size_t k = 0; whole && k < p->nframes; k++) {
             if (!ws->frames[k].converged)
                 continue;
             double x = ws->frames[k].x[i];
@@ -281,7 +459,7 @@ static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
     }
     if (d->alpha_limits) {
         double mmin = HUGE_VAL;
-        for (size_t k = 0; k < p->nframes; k++) {
+        for (size_t k = 0; whole && k < p->nframes; k++) {
             if (!ws->frames[k].converged)
                 continue;
             double a = ko_frames_value(&ws->frames[k], d->alpha_column);
