@@ -18,6 +18,9 @@
 
 #include <math.h>
 
+#include "kneeopt/design.h"
+#include "kneeopt/status.h"
+#include "solve/lu.h"
 #include "support/cli_run.h"
 
 #define DESIGN KO_SOURCE_DIR "/problems/hinge_design.yaml"
@@ -134,11 +137,160 @@ static void a_stopped_sweep_counts_failed_and_unreached_frames(void **state)
     cli_free(&e);
 }
 
+/* A design of a 20,000-design Sobol search whose sweep stalled at
+ * 9.8 deg: a dented trochlea.  Issue 8 found such stalls to be folds. */
+static const char *const folding[5] = {
+    "hinge.x=2.992661186307669", "hinge.y=5.660671746358275",
+    "ligament.length=6.969559563929215", "shape.distal=-0.004456279911100869",
+    "shape.trochlea=-0.055123252533376216"};
+static const double folding_v[5] = {2.992661186307669, 5.660671746358275,
+                                    6.969559563929215, -0.004456279911100869,
+                                    -0.055123252533376216};
+
+static double det_weighted(const ko_model *m, double th, double fq,
+                           const double *w, const double *x)
+{
+    double f[KO_MAX_X], J[KO_MAX_X * KO_MAX_X], dinv[KO_MAX_X], amax = 0.0;
+    int piv[KO_MAX_X], n = m->cls->nx;
+    assert_int_equal(ko_model_residual(m, th, fq, x, f, J), 0);
+    for (int i = 0; i < n * n; i++) {
+        J[i] *= w[i / n];
+        amax = fmax(amax, fabs(J[i]));
+    }
+    if (lu_factor(n, J, piv, dinv, amax))
+        return 0.0;
+    double d = 1.0;
+    for (int k = 0; k < n; k++)
+        d *= (piv[k] != k ? -1.0 : 1.0) / dinv[k];
+    return d;
+}
+
+static void a_fold_is_named_with_its_angle(void **state)
+{
+    (void)state;
+    cli_result e = cli_run("evaluate", DESIGN, "--set", folding[0], "--set",
+                           folding[1], "--set", folding[2], "--set", folding[3],
+                           "--set", folding[4], NULL);
+    assert_int_equal(e.status, 1);
+    const char *row = strchr(e.out, '\n') + 1;
+    char buf[64];
+    assert_string_equal(
+        sfield(row, csv_column(e.out, "reason"), buf, sizeof buf),
+        "branch_jump");
+    const char *at = strstr(row, "folds at theta = ");
+    assert_non_null(at);
+    const double fold = strtod(at + strlen("folds at theta = "), NULL);
+    assert_true(fold > 9.6 && fold < 9.8);
+    cli_free(&e);
+
+    /* Independently of the sweep's continuation: follow the branch in
+     * plain Newton steps of 1e-4 deg from 9.6 deg.  At a fold (a
+     * quadratic limit point) det J_x vanishes like sqrt(theta* - theta):
+     * at 1e-3 deg from the fold it is sqrt(1/10) of its value at 1e-2
+     * deg.  Beyond the fold Newton finds no root near the branch. */
+    ko_problem *p = NULL;
+    char err[512];
+    assert_int_equal(ko_problem_load(DESIGN, NULL, 0, &p, err, sizeof err),
+                     KO_OK);
+    assert_int_equal(ko_design_prepare(p, NULL, err, sizeof err), KO_OK);
+    ko_model *m = NULL;
+    double fq;
+    assert_int_equal(
+        ko_design_model(p, folding_v, &m, &fq, err, sizeof err), KO_OK);
+    double lb[KO_MAX_X], ub[KO_MAX_X], th[49], x[KO_MAX_X];
+    ko_frame fr[49];
+    ko_solver_opts so = {0};
+    ko_solver_opts_resolve(&p->solver, &so);
+    m->cls->bounds(m->self, lb, ub);
+    for (int k = 0; k < 49; k++)
+        th[k] = 0.2 * k; /* 0 .. 9.6 deg */
+    assert_int_equal(ko_sweep_run(m, th, NULL, fq, 49, p->design->x0_warm,
+                                  p->weights, &so, fr, NULL),
+                     KO_OK);
+    assert_true(fr[48].converged);
+    memcpy(x, fr[48].x, sizeof x);
+    double t = 9.6, d2 = NAN, d3 = NAN;
+    ko_solve_info info;
+    for (;;) {
+        double next = fmin(t + 1e-4, fold - 1e-3);
+        if (next <= t)
+            break;
+        t = next;
+        assert_int_equal(
+            ko_newton_solve(m, t, fq, p->weights, lb, ub, x, &so, &info),
+            KO_OK);
+        assert_true(info.converged);
+        if (isnan(d2) && t >= fold - 1e-2)
+            d2 = det_weighted(m, t, fq, p->weights, x);
+    }
+    d3 = det_weighted(m, t, fq, p->weights, x);
+    const double ratio = d3 / d2;
+    fprintf(stderr, "det ratio %.4f (sqrt 0.1 = 0.3162)\n", ratio);
+    assert_true(ratio > 0.8 * sqrt(0.1) && ratio < 1.2 * sqrt(0.1));
+    double xb[KO_MAX_X];
+    memcpy(xb, x, sizeof xb);
+    assert_int_equal(ko_newton_solve(m, fold + 1e-3, fq, p->weights, lb, ub,
+                                     x, &so, &info),
+                     KO_OK);
+    assert_true(!info.converged || fabs(x[2] - xb[2]) > 0.1);
+    ko_model_destroy(m);
+    ko_problem_destroy(p);
+}
+
+static void an_allowed_fold_jumps_to_the_other_branch(void **state)
+{
+    (void)state;
+    char *text = slurp_file(DESIGN), path[300], curves[300];
+    int line;
+    char *t = edit_line(text, "    curvature_sign: true",
+                        "+    branch_jump: allowed", &line);
+    assert_true(line > 0);
+    snprintf(path, sizeof path, "%s/allowed.yaml", tmpdir);
+    snprintf(curves, sizeof curves, "%s/allowed.csv", tmpdir);
+    /* the base file is found beside the design file */
+    char base[300], *bt = slurp_file(KO_SOURCE_DIR "/problems/hinged_thesis.yaml");
+    snprintf(base, sizeof base, "%s/hinged_thesis.yaml", tmpdir);
+    write_file(base, bt);
+    write_file(path, t);
+    cli_result e = cli_run("evaluate", path, "--set", folding[0], "--set",
+                           folding[1], "--set", folding[2], "--set", folding[3],
+                           "--set", folding[4], "--curves", curves, NULL);
+    assert_int_equal(e.status, 0);
+    assert_non_null(strstr(e.out, "patella jumps to another branch"));
+    cli_free(&e);
+    /* the frame at 9.8 deg is on the other branch: the patella's contact
+     * point jumps back along its surface by about half an interval */
+    char *c = slurp_file(curves);
+    int cr = csv_column(c, "reason"), ctp = csv_column(c, "tp"),
+        cf = csv_column(c, "fold_theta"), jumps = 0;
+    double tp_prev = NAN;
+    char buf[64];
+    for (const char *l = strchr(c, '\n') + 1; *l; l = strchr(l, '\n') + 1) {
+        if (!strcmp(sfield(l, cr, buf, sizeof buf), "branch_jump")) {
+            jumps++;
+            assert_true(fabs(field(l, 0) - 9.8) < 1e-9);
+            assert_true(field(l, cf) > 9.6 && field(l, cf) < 9.8);
+            assert_true(tp_prev - field(l, ctp) > 0.4);
+        } else {
+            assert_string_equal(buf, "ok");
+            assert_true(isnan(field(l, cf)));
+        }
+        tp_prev = field(l, ctp);
+    }
+    assert_int_equal(jumps, 1);
+    free(c);
+    free(t);
+    free(bt);
+    free(text);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(bulged_trochleas_are_assembled_by_homotopy),
         cmocka_unit_test(a_stopped_sweep_counts_failed_and_unreached_frames),
+        cmocka_unit_test(a_fold_is_named_with_its_angle),
+        cmocka_unit_test(an_allowed_fold_jumps_to_the_other_branch),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

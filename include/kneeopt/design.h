@@ -70,23 +70,39 @@ typedef struct ko_objective {
     int per_fq;   /* 1: divide by the quadriceps force */
 } ko_objective;
 
-/* Why a design is infeasible.  X(name, token) */
+/* Why a design is infeasible.  X(name, token, message) */
 #define KO_DREASON_LIST(X)                                                     \
-    X(KO_DREASON_OK, "ok")                                                     \
-    X(KO_DREASON_GEOMETRY, "invalid_geometry")                                 \
-    X(KO_DREASON_FRAMES, "frames_failed")                                      \
-    X(KO_DREASON_CONTACT, "contact_margin")                                    \
-    X(KO_DREASON_ALPHA, "patellar_angle")                                      \
-    X(KO_DREASON_CURVATURE, "curvature_sign_change")                           \
-    X(KO_DREASON_NONFINITE, "nonfinite_objective")
+    X(KO_DREASON_OK, "ok", "feasible: every frame converged, every "          \
+      "constraint holds")                                                      \
+    X(KO_DREASON_GEOMETRY, "invalid_geometry",                                 \
+      "the design's parameters do not make a valid model (detail: which)")     \
+    X(KO_DREASON_FRAMES, "frames_failed",                                      \
+      "a frame of the sweep failed (detail: the angle and the frame's "       \
+      "reason); the sweep stops there")                                        \
+    X(KO_DREASON_CONTACT, "contact_margin",                                    \
+      "a contact point comes closer to the end of its surface than "          \
+      "design.constraints.contact_margin")                                     \
+    X(KO_DREASON_ALPHA, "patellar_angle",                                      \
+      "the patellar angle leaves design.constraints.patellar_angle")           \
+    X(KO_DREASON_CURVATURE, "curvature_sign_change",                           \
+      "a shape mode adds a curvature sign change (an inflection) to a "       \
+      "surface")                                                               \
+    X(KO_DREASON_NONFINITE, "nonfinite_objective",                             \
+      "an objective is not finite")                                            \
+    X(KO_DREASON_BRANCH_JUMP, "branch_jump",                                   \
+      "the equilibrium branch folds within the flexion range (detail: the "   \
+      "angle): the patella would jump to another branch; allowed with "       \
+      "design.constraints.branch_jump: allowed")
 
-#define KO_DREASON_ENUM_(name, tok) name,
+#define KO_DREASON_ENUM_(name, tok, msg) name,
 typedef enum ko_dreason {
     KO_DREASON_LIST(KO_DREASON_ENUM_) KO_DREASON_COUNT
 } ko_dreason;
 #undef KO_DREASON_ENUM_
 
 const char *ko_dreason_token(int r);
+/* One-sentence explanation of a design reason. */
+const char *ko_dreason_message(int r);
 
 /* How a design's first frame was assembled.  X(name, token) */
 #define KO_ASSEMBLY_LIST(X)                                                    \
@@ -119,6 +135,9 @@ typedef struct ko_design_def {
     int alpha_column;
     int curvature_check; /* 1: shape modes may not add curvature
                             sign changes */
+    int allow_jumps;     /* 1: a fold of the equilibrium branch is
+                            jumped across (design.constraints.branch_jump:
+                            allowed); 0: it makes the design infeasible */
     int ncons;           /* constraint margins reported */
     char cons_names[KO_MAX_CONS][48];
     /* hypervolume reference point in the objectives' own sense (the
@@ -166,6 +185,13 @@ int ko_design_prepare(ko_problem *p, ko_design_eval *nominal, char *err,
 
 /* The nominal design vector (nvars values). */
 void ko_design_nominal(const ko_problem *p, double *v);
+
+/* The model of design v (its parameters as an evaluation sets them) in
+ * *out, and its quadriceps force in *fq: for tools and tests that solve
+ * a design's frames themselves.  Returns KO_OK, or an error with a
+ * message in err; free the model with ko_model_destroy. */
+int ko_design_model(const ko_problem *p, const double *v, ko_model **out,
+                    double *fq, char *err, size_t errlen);
 
 /* A per-thread workspace for evaluations (params buffer and frames). */
 typedef struct ko_design_ws ko_design_ws;

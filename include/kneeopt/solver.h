@@ -8,7 +8,9 @@
  * ko_lm_solve: Levenberg-Marquardt for the first assembly of a sweep, from a
  * rough initial guess.  ko_sweep_run: the flexion sweep, frame by frame,
  * each warm-started from the frames before with a secant predictor, halving
- * the flexion step when a frame fails.
+ * the flexion step when a frame fails, and where that does not reach it
+ * following the branch by arclength: past a detour, or to a fold (a limit
+ * point), which is named with its angle.
  *
  * Nothing here allocates: all work arrays are on the stack (nx <= KO_MAX_X)
  * and the caller supplies the frame slots.
@@ -36,6 +38,11 @@ typedef struct ko_solver_opts {
     int stop_on_failure; /* 1: a sweep stops at its first failed frame and
                             marks the rest not_reached (design searches:
                             one failure makes a design infeasible) */
+    int allow_jumps;     /* with stop_on_failure: 1 lets a sweep jump to
+                            another branch at a fold and go on (the frame
+                            is then converged with reason branch_jump);
+                            0 stops it there with reason fold.  Sweeps
+                            that do not stop on failure always jump. */
 } ko_solver_opts;
 
 /* Fills in the defaults for zero fields and checks the values.
@@ -48,7 +55,7 @@ typedef struct ko_solve_info {
     int reason;      /* ko_reason: KO_REASON_OK or why not */
     int iterations;  /* Newton (or LM) iterations taken */
     int nfev;        /* residual+Jacobian evaluations */
-    double residual; /* 2-norm of the weighted residual at x */
+    double residual; /* max |w_i F_i| at x: what the tolerance tests */
 } ko_solve_info;
 
 /*
@@ -86,10 +93,13 @@ typedef struct ko_frame {
     double fq;              /* quadriceps force (N) */
     double x[KO_MAX_X];     /* unknowns, model order */
     double out[KO_MAX_OUT]; /* model outputs, model order */
-    double residual;        /* 2-norm of the weighted residual */
+    double residual;        /* max |w_i F_i|: what the tolerance tests */
     int iterations;         /* Newton iterations for this frame */
     int converged;          /* 1 or 0 */
     int reason;             /* ko_reason */
+    double fold_theta;      /* reasons fold and branch_jump: the flexion
+                               angle (deg) of the limit point where the
+                               branch before folds; NaN otherwise */
 } ko_frame;
 
 /* Writes an unsolved frame: no state, no outputs (NaN), converged 0 and
@@ -106,6 +116,8 @@ typedef struct ko_sweep_stats {
     long nfev;           /* residual+Jacobian evaluations in all */
     int halvings;        /* flexion-step halvings used */
     int assembly_lm;     /* 1 if the first frame needed LM */
+    int folds;           /* folds met (each named in a frame's reason) */
+    double first_fold;   /* flexion angle of the first (deg), or NaN */
 } ko_sweep_stats;
 
 /*

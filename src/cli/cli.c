@@ -1,5 +1,6 @@
 /* cli.c - command dispatch, help, version and the option parser. */
 #include "cli/cli.h"
+#include "kneeopt/design.h"
 #include "kneeopt/model.h"
 #include "kneeopt/problem.h"
 #include "kneeopt/status.h"
@@ -333,6 +334,20 @@ static void print_reasons(FILE *out)
     fprintf(out, "Reasons in the `reason` column of a frame:\n\n");
     for (int r = 0; r < KO_REASON_COUNT; r++)
         fprintf(out, "  %-24s %s\n", ko_reason_token(r), ko_reason_message(r));
+    fprintf(out, "\nReasons in the `reason` column of a design "
+                 "(evaluate, optimize):\n\n");
+    for (int r = 0; r < KO_DREASON_COUNT; r++)
+        fprintf(out, "  %-24s %s\n", ko_dreason_token(r),
+                ko_dreason_message(r));
+    fprintf(out, "\nA fold is a limit point of the equilibrium: followed "
+                 "from the first frame,\nthe solution branch turns back "
+                 "at an angle (the frame's fold_theta column)\nand no "
+                 "nearby equilibrium continues it, so the patella must jump "
+                 "to another\nbranch: a clunk.  A sweep jumps and goes on, "
+                 "marking the first frame on the\nnew branch branch_jump; "
+                 "a design is then infeasible unless its problem file\nsays "
+                 "design.constraints.branch_jump: allowed.  See "
+                 "docs/verdicts.md.\n");
 }
 
 static int help(const char *topic, FILE *out, FILE *err)

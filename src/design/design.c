@@ -7,6 +7,7 @@
 #include "kneeopt/design.h"
 #include "kneeopt/spline.h"
 #include "kneeopt/status.h"
+#include "solve/fold.h"
 #include "solve/frame_columns.h"
 #include "solve/lu.h"
 
@@ -16,14 +17,25 @@
 #include <string.h>
 
 static const char *const dreason_tokens[] = {
-#define KO_DREASON_TOK_(name, tok) tok,
+#define KO_DREASON_TOK_(name, tok, msg) tok,
     KO_DREASON_LIST(KO_DREASON_TOK_)
 #undef KO_DREASON_TOK_
+};
+static const char *const dreason_messages[] = {
+#define KO_DREASON_MSG_(name, tok, msg) msg,
+    KO_DREASON_LIST(KO_DREASON_MSG_)
+#undef KO_DREASON_MSG_
 };
 
 const char *ko_dreason_token(int r)
 {
     return (r >= 0 && r < KO_DREASON_COUNT) ? dreason_tokens[r] : "unknown";
+}
+
+const char *ko_dreason_message(int r)
+{
+    return (r >= 0 && r < KO_DREASON_COUNT) ? dreason_messages[r]
+                                            : "unknown reason";
 }
 
 static const char *const assembly_tokens[] = {
@@ -162,6 +174,22 @@ static int apply_design(const ko_problem *p, const double *v, void *params,
     return KO_OK;
 }
 
+int ko_design_model(const ko_problem *p, const double *v, ko_model **out,
+                    double *fq, char *err, size_t errlen)
+{
+    if (!p || !p->design || !v || !out || !fq)
+        return KO_ERR_ARG;
+    *out = NULL;
+    void *params = malloc(p->cls->params_size);
+    if (!params)
+        return KO_ERR_NOMEM;
+    int st = apply_design(p, v, params, fq, err, errlen);
+    if (st == KO_OK)
+        st = ko_model_create(p->cls, params, out, err, errlen);
+    free(params);
+    return st;
+}
+
 static double aggregate(const ko_objective *o, const ko_frame *fr, size_t n,
                         double fq)
 {
@@ -285,27 +313,16 @@ enum { MULTISTARTS = 4, MULTISTART_LM = 50 };
 static int assemble_multistart(const ko_problem *p, const ko_model *m,
                                double fq, const ko_solver_opts *so, double *x)
 {
-    static const double step[4] = {0.6180339887498949, 0.7548776662466927,
-                                   0.5698402909980532, 0.4142135623730951};
     const int nx = p->cls->nx;
-    const int *br = p->cls->bound_reason;
     double lb[KO_MAX_X], ub[KO_MAX_X], xt[KO_MAX_X];
     ko_solver_opts lo = *so;
 
-    if (!br)
-        return 0;
     lo.assembly_iter = MULTISTART_LM;
     m->cls->bounds(m->self, lb, ub);
     for (int j = 0; j < MULTISTARTS; j++) {
         ko_solve_info info;
-        int c = 0;
-        memcpy(xt, p->design->x0_warm, (size_t)nx * sizeof *xt);
-        for (int i = 0; i < nx; i++) {
-            if (br[i] == KO_REASON_OK || !isfinite(lb[i]) || !isfinite(ub[i]))
-                continue;
-            double u = 0.5 + j * step[c++ % 4];
-            xt[i] = lb[i] + (0.1 + 0.8 * (u - floor(u))) * (ub[i] - lb[i]);
-        }
+        if (ko_lattice_guess(m, j, p->design->x0_warm, lb, ub, xt))
+            return 0; /* nothing to spread */
         int st = ko_lm_solve(m, p->theta[0], fq, p->weights, lb, ub, xt, &lo,
                              &info);
         if (st < 0)
@@ -359,6 +376,7 @@ static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
     ko_sweep_stats stats;
     ko_solver_opts so = p->solver;
     so.stop_on_failure = 1; /* one failed frame decides: infeasible */
+    so.allow_jumps = d->allow_jumps;
     /* A candidate's first frame starts from the nominal design's solution,
      * close by: when 200 LM iterations do not assemble it from there, the
      * full budget has not either on this implant (4096 Sobol designs, the
@@ -423,7 +441,17 @@ static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
      * frames before a failure they would promise what the rest may break,
      * so a stopped sweep leaves them empty (NaN). */
     const int whole = stats.nconverged == stats.nframes;
-    if (stats.nconverged < stats.nframes) {
+    if (stats.nconverged < stats.nframes &&
+        ws->frames[stats.first_failed].reason == KO_REASON_FOLD) {
+        const ko_frame *f = &ws->frames[stats.first_failed];
+        snprintf(msg, sizeof msg,
+                 "the equilibrium branch folds at theta = %.6g deg, before "
+                 "the frame at %g deg: the patella would jump to another "
+                 "branch (the sweep stops there; %zu of %zu frames "
+                 "converged)",
+                 f->fold_theta, f->theta, stats.nconverged, stats.nframes);
+        set_infeasible(e, KO_DREASON_BRANCH_JUMP, msg);
+    } else if (stats.nconverged < stats.nframes) {
         const ko_frame *f = &ws->frames[stats.first_failed];
         snprintf(msg, sizeof msg,
                  "frame at theta = %g deg failed: %s (the "
@@ -502,6 +530,12 @@ static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
             set_infeasible(e, KO_DREASON_CURVATURE, msg);
         }
     }
+    if (e->feasible && stats.folds > 0)
+        snprintf(e->detail, sizeof e->detail,
+                 "the equilibrium branch folds at theta = %.6g deg and the "
+                 "patella jumps to another branch (%d fold%s; allowed by "
+                 "design.constraints.branch_jump)",
+                 stats.first_fold, stats.folds, stats.folds > 1 ? "s" : "");
     /* objectives: only when every frame converged (an aggregate over part
      * of the range would not be comparable) */
     if (e->nconverged == p->nframes)

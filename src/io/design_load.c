@@ -366,6 +366,17 @@ static int read_constraints(loader *L, ko_problem *p, ko_design_def *d)
     if ((st = ko_ld_bool(L, "design.constraints.curvature_sign",
                          &d->curvature_check)))
         return st;
+    const char *bj = NULL;
+    if ((st = ko_ld_string(L, "design.constraints.branch_jump", 0, &bj)))
+        return st;
+    d->allow_jumps = 0;
+    if (bj && !strcmp(bj, "allowed"))
+        d->allow_jumps = 1;
+    else if (bj && strcmp(bj, "infeasible"))
+        return ko_ld_fail_at(
+            L, ko_ynode_use(L->root, "design.constraints.branch_jump"),
+            "design.constraints.branch_jump", KO_ERR_INPUT,
+            "'%s' is not one of: infeasible, allowed", bj);
     /* the margins reported, in a fixed order */
     int n = 0;
     snprintf(d->cons_names[n++], sizeof d->cons_names[0], "frames_failed");

@@ -22,6 +22,7 @@ int ko_frames_write_csv(FILE *fp, const ko_model_class *cls,
     ko_csv_field_str(&c, "reason");
     for (int j = cls->nout_lead; j < cls->nout; j++)
         ko_csv_field_str(&c, cls->out_names[j]);
+    ko_csv_field_str(&c, "fold_theta");
     ko_csv_row_end(&c);
     for (size_t k = 0; k < n; k++) {
         const ko_frame *f = &frames[k];
@@ -37,6 +38,7 @@ int ko_frames_write_csv(FILE *fp, const ko_model_class *cls,
         ko_csv_field_str(&c, ko_reason_token(f->reason));
         for (int j = cls->nout_lead; j < cls->nout; j++)
             ko_csv_field_num(&c, f->out[j], 0);
+        ko_csv_field_num(&c, f->fold_theta, 0);
         ko_csv_row_end(&c);
     }
     return c.status;

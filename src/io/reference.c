@@ -159,6 +159,11 @@ void ko_problem_reference(FILE *out)
     row(out, "design.constraints.curvature_sign", "", "no",
         "`true` (default): a shaped surface may not have more curvature "
         "sign changes than the nominal one");
+    row(out, "design.constraints.branch_jump", "", "no",
+        "`infeasible` (default): a design whose equilibrium branch folds "
+        "within the flexion range (the patella would jump to another "
+        "branch, a clunk) is infeasible, reason branch_jump; `allowed`: "
+        "the sweep jumps to the other branch and goes on");
     row(out, "design.reference_point.NAME", "unit of objective NAME", "no",
         "hypervolume reference for each objective (the worst value that "
         "still counts); default: 10 % worse than the nominal design, whose "

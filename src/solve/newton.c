@@ -164,9 +164,9 @@ static int bound_reason(const ko_model *m, const double *lb, const double *ub,
 
 static void finish(const ko_model *m, const ko_frame_ctx *ctx, const double *lb,
                    const double *ub, const double *x, int ok, int reason,
-                   double phi, ko_solve_info *info)
+                   double fmax, ko_solve_info *info)
 {
-    info->residual = sqrt(2.0 * phi);
+    info->residual = fmax; /* what the tolerance tests */
     if (ok) {
         int r = m->cls->check(m->self, ctx, x);
         info->converged = r == KO_REASON_OK;
@@ -207,7 +207,7 @@ KO_INLINE int newton(const int n, const ko_model *m, const ko_frame_ctx *ctx,
         return KO_OK;
     }
     if (fmax <= opts->ftol) {
-        finish(m, ctx, lb, ub, x, 1, KO_REASON_OK, phi, info);
+        finish(m, ctx, lb, ub, x, 1, KO_REASON_OK, fmax, info);
         return KO_OK;
     }
     int singular = lu_factor(n, LU, piv, dinv, jmax);
@@ -307,7 +307,7 @@ KO_INLINE int newton(const int n, const ko_model *m, const ko_frame_ctx *ctx,
         phi = pt;
         fmax = mt;
         if (fmax <= opts->ftol) {
-            finish(m, ctx, lb, ub, x, 1, KO_REASON_OK, phi, info);
+            finish(m, ctx, lb, ub, x, 1, KO_REASON_OK, fmax, info);
             return KO_OK;
         }
         if (sqrt(step) <= opts->xtol * (sqrt(xn) + opts->xtol) || slow >= 3) {
@@ -329,7 +329,7 @@ KO_INLINE int newton(const int n, const ko_model *m, const ko_frame_ctx *ctx,
             fresh = 1;
         }
     }
-    finish(m, ctx, lb, ub, x, 0, reason, phi, info);
+    finish(m, ctx, lb, ub, x, 0, reason, fmax, info);
     return KO_OK;
 }
 
@@ -358,7 +358,7 @@ static int lm(const int n, const ko_model *m, const ko_frame_ctx *ctx,
     }
     for (int it = 0; it < opts->assembly_iter; it++) {
         if (fmax <= opts->ftol) {
-            finish(m, ctx, lb, ub, x, 1, KO_REASON_OK, phi, info);
+            finish(m, ctx, lb, ub, x, 1, KO_REASON_OK, fmax, info);
             return KO_OK;
         }
         info->iterations = it + 1;
@@ -419,10 +419,10 @@ static int lm(const int n, const ko_model *m, const ko_frame_ctx *ctx,
         }
     }
     if (fmax <= opts->ftol) {
-        finish(m, ctx, lb, ub, x, 1, KO_REASON_OK, phi, info);
+        finish(m, ctx, lb, ub, x, 1, KO_REASON_OK, fmax, info);
         return KO_OK;
     }
-    finish(m, ctx, lb, ub, x, 0, reason, phi, info);
+    finish(m, ctx, lb, ub, x, 0, reason, fmax, info);
     return KO_OK;
 }
 

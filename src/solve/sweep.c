@@ -12,6 +12,7 @@
  */
 #include "kneeopt/solver.h"
 #include "kneeopt/status.h"
+#include "solve/fold.h"
 
 #include <math.h>
 #include <string.h>
@@ -107,6 +108,7 @@ void ko_frame_unsolved(ko_frame *fr, double theta, double fq, int reason,
     fr->iterations = iterations;
     fr->converged = 0;
     fr->reason = reason;
+    fr->fold_theta = NAN;
 }
 
 /* A solved frame keeps its state and outputs; a failed one is blanked
@@ -136,6 +138,7 @@ static void store(const ko_model *m, ko_frame *fr, double theta, double fq,
     fr->iterations = its;
     fr->converged = 1;
     fr->reason = info->reason;
+    fr->fold_theta = NAN;
 }
 
 /* On a fatal error, frames k.. are marked not reached, so that no slot is
@@ -147,6 +150,50 @@ static int abort_sweep(int rc, ko_frame *frames, const double *theta,
         ko_frame_unsolved(&frames[j], theta[j], fq ? fq[j] : fq0,
                           KO_REASON_NOT_REACHED, NAN, 0);
     return rc;
+}
+
+/* After a fold before frame theta: the patella jumps.  Solves the frame
+ * afresh, by Levenberg-Marquardt from the predictor (the old branch's
+ * extrapolation, which lies near the other branch when the fold is a
+ * small one), from the initial guess, then from the predictor with the
+ * contact points spread over their surfaces (ko_lattice_guess), each
+ * polished by Newton.
+ * Beyond the fold the old branch has no point, so any root found is on
+ * another branch.  Returns 1 (x, *info: the solution), 0, or < 0. */
+enum { JUMP_STARTS = 8 };
+
+static int jump(const ko_model *m, double th, double f, const double *w,
+                const double *lb, const double *ub, const double *x0,
+                const history *h, const ko_solver_opts *opts, double *x,
+                ko_solve_info *info, int *its, long *nfev)
+{
+    const int nx = m->cls->nx;
+    double xp[KO_MAX_X];
+    predict(nx, h, th, lb, ub, xp);
+    for (int start = 0; start < JUMP_STARTS + 2; start++) {
+        ko_solve_info pol;
+        if (start == 0)
+            memcpy(x, xp, (size_t)nx * sizeof *x);
+        else if (start == 1)
+            memcpy(x, x0, (size_t)nx * sizeof *x);
+        else if (ko_lattice_guess(m, start - 2, xp, lb, ub, x))
+            break;
+        int rc = ko_lm_solve(m, th, f, w, lb, ub, x, opts, info);
+        if (rc < 0)
+            return rc;
+        *its += info->iterations;
+        *nfev += info->nfev;
+        rc = ko_newton_solve(m, th, f, w, lb, ub, x, opts, &pol);
+        if (rc < 0)
+            return rc;
+        *its += pol.iterations;
+        *nfev += pol.nfev;
+        if (pol.converged) {
+            *info = pol;
+            return 1;
+        }
+    }
+    return 0;
 }
 
 int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
@@ -161,6 +208,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
     ko_solve_info info;
     ko_frame_ctx fctx;
     int rc, prev_reason = -1;
+    double pending_fold = NAN; /* a fold not yet jumped across */
 
     if (!m || !theta || !x0 || !w || !frames)
         return KO_ERR_ARG;
@@ -170,10 +218,12 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
     m->cls->bounds(m->self, lb, ub);
     st.nframes = n;
     st.first_failed = n;
+    st.first_fold = NAN;
 
     for (size_t k = 0; k < n; k++) {
         const double th = theta[k], f = fq ? fq[k] : fq0;
         int its = 0;
+        double fold = NAN; /* a fold met on the way to this frame */
         fctx.theta = NAN; /* built below where the frame is solved directly */
 
         if (hist.n == 0) {
@@ -280,11 +330,63 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                  * the frame itself is pushed below, so drop it here). */
                 if (!sub.converged && tb != t0)
                     hist = hh;
+                if (!info.converged &&
+                    !ko_model_is_bound_reason(m->cls, info.reason) &&
+                    info.reason != KO_REASON_NEG_CONTACT &&
+                    info.reason != KO_REASON_NEG_LIGAMENT) {
+                    /* Shorter steps did not reach the frame: follow the
+                     * branch by arclength from the last solved state. */
+                    const state *e = &hh.s[hh.n - 1];
+                    double xf[KO_MAX_X], thf = NAN;
+                    ko_solve_info fi;
+                    rc = ko_branch_follow(m, e->theta, e->fq, th, f, e->x, w,
+                                          lb, ub, &opts, xf, &fi, &thf);
+                    if (rc < 0)
+                        return abort_sweep(rc, frames, theta, fq, fq0, k, n);
+                    if (rc == KO_FOLLOW_REACHED) {
+                        memcpy(x, xf, (size_t)nx * sizeof *x);
+                        info = fi;
+                        its += fi.iterations;
+                        st.nfev += fi.nfev;
+                    } else if (rc == KO_FOLLOW_FOLD) {
+                        fold = thf;
+                        st.folds++;
+                        if (isnan(st.first_fold))
+                            st.first_fold = thf;
+                        info.reason = KO_REASON_FOLD;
+                        if (!opts.stop_on_failure || opts.allow_jumps) {
+                            ko_solve_info ji;
+                            rc = jump(m, th, f, w, lb, ub, x0, &hh, &opts, x,
+                                      &ji, &its, &st.nfev);
+                            if (rc < 0)
+                                return abort_sweep(rc, frames, theta, fq, fq0,
+                                                   k, n);
+                            if (rc == 1) {
+                                info = ji;
+                                info.reason = KO_REASON_BRANCH_JUMP;
+                            }
+                        }
+                        /* the old branch is over: predict from the new
+                         * one only (or assemble the next frame afresh) */
+                        hist.n = 0;
+                    }
+                }
             }
         }
 
         prev_reason = info.converged ? -1 : info.reason;
+        if (info.converged && !isnan(pending_fold) && isnan(fold)) {
+            /* the first frame solved after a fold the sweep could not
+             * jump from: it is on another branch */
+            info.reason = KO_REASON_BRANCH_JUMP;
+            fold = pending_fold;
+        }
         store(m, &frames[k], th, f, x, &info, its, &fctx);
+        frames[k].fold_theta = fold;
+        if (info.reason == KO_REASON_FOLD)
+            pending_fold = fold;
+        else if (info.converged)
+            pending_fold = NAN;
         st.iterations += its;
         if (info.converged) {
             st.nconverged++;

@@ -1,0 +1,246 @@
+/*
+ * fold.c - pseudo-arclength continuation of an equilibrium branch (Keller;
+ * Allgower & Georg, "Introduction to Numerical Continuation Methods",
+ * ch. 2 and 9), used where the sweep's continuation in the flexion angle
+ * fails.
+ *
+ * The branch is the curve G(x, lambda) = 0 of the weighted residual, with
+ * theta and fq linear in lambda.  In theta it ends at a limit point (a
+ * fold: J_x singular, the branch turns back), which natural continuation
+ * only approaches in ever shorter steps; in arclength it goes on.  Each
+ * step predicts along the unit tangent t, corrects by Newton on G = 0
+ * with the arclength row t . (z - z_pred) = 0, and takes the new tangent
+ * from [J_x, G_lambda; t^T] t' = e_{n+1}.  The tangent's lambda component
+ * changes sign exactly at a fold; if the branch reaches lambda = 1 first,
+ * the frame simply needed the detour.  x is measured in units of the
+ * branch's initial slope |dx/dlambda|, so that both parts of the tangent
+ * start at the same size.  G_lambda is a central difference in lambda
+ * (the models give no theta derivative; 1e-6 of a frame step leaves
+ * about 1e-10 relative error, far below what the tangent needs).
+ */
+#include "solve/fold.h"
+#include "kneeopt/status.h"
+
+#include <math.h>
+#include <string.h>
+
+enum { NMAX = KO_MAX_X + 1 };
+
+#include "solve/lu.h"
+
+enum {
+    FOLLOW_STEPS = 80, /* accepted or rejected arclength steps */
+    CORRECT_ITER = 8   /* Newton iterations of a corrector */
+};
+
+typedef struct branch {
+    const ko_model *m;
+    double th0, fq0, dth, dfq;
+    const double *w, *lb, *ub;
+    int n;
+    double sigma2; /* x's metric: |dx|^2 / sigma2 */
+} branch;
+
+/* Weighted residual g at (x, lambda), and the weighted J_x when J is not
+ * NULL.  Returns 0, or nonzero where the model is undefined. */
+static int gres(const branch *b, const double *x, double lam, double *g,
+                double *J)
+{
+    ko_frame_ctx ctx;
+    if (ko_model_frame(b->m, b->th0 + lam * b->dth, b->fq0 + lam * b->dfq,
+                       &ctx) != 0)
+        return 1;
+    int rc = b->m->cls->residual(b->m->self, &ctx, x, g, J);
+    if (rc != 0)
+        return rc;
+    const int n = b->n;
+    for (int i = 0; i < n; i++) {
+        g[i] *= b->w[i];
+        if (!isfinite(g[i]))
+            return 2;
+        for (int j = 0; J && j < n; j++) {
+            J[i * n + j] *= b->w[i];
+            if (!isfinite(J[i * n + j]))
+                return 2;
+        }
+    }
+    return 0;
+}
+
+/* The augmented matrix [J_x, g_lambda; t_x^T / sigma2, t_lambda] at
+ * (x, lambda) into A ((n+1) x (n+1)), factorised, and g into g.  Returns
+ * 0, or nonzero (undefined, or singular). */
+static int augmented(const branch *b, const double *x, double lam,
+                     const double *t, double *A, int *piv, double *dinv,
+                     double *g)
+{
+    const int n = b->n, N = n + 1;
+    double J[KO_MAX_X * KO_MAX_X], gp[KO_MAX_X], gm[KO_MAX_X];
+    const double h = 1e-6;
+    int rc = gres(b, x, lam, g, J);
+    if (rc == 0)
+        rc = gres(b, x, lam + h, gp, NULL);
+    if (rc == 0)
+        rc = gres(b, x, lam - h, gm, NULL);
+    if (rc != 0)
+        return rc;
+    double amax = 0.0;
+    for (int i = 0; i < n; i++) {
+        for (int j = 0; j < n; j++)
+            A[i * N + j] = J[i * n + j];
+        A[i * N + n] = (gp[i] - gm[i]) / (2.0 * h);
+    }
+    for (int j = 0; j < n; j++)
+        A[n * N + j] = t[j] / b->sigma2;
+    A[n * N + n] = t[n];
+    for (int k = 0; k < N * N; k++)
+        amax = fmax(amax, fabs(A[k]));
+    return lu_factor(N, A, piv, dinv, amax) ? 3 : 0;
+}
+
+/* The unit tangent at a point whose augmented matrix (built with the
+ * previous tangent in its last row) is factorised in A. */
+static void tangent(const branch *b, const double *A, const int *piv,
+                    const double *dinv, double *t)
+{
+    const int n = b->n;
+    for (int i = 0; i < n; i++)
+        t[i] = 0.0;
+    t[n] = 1.0;
+    lu_apply(n + 1, A, piv, dinv, t);
+    double s = 0.0;
+    for (int i = 0; i < n; i++)
+        s += t[i] * t[i] / b->sigma2;
+    s = sqrt(s + t[n] * t[n]);
+    for (int i = 0; i <= n; i++)
+        t[i] /= s;
+}
+
+static int in_box(const branch *b, const double *x)
+{
+    for (int i = 0; i < b->n; i++)
+        if (!(x[i] >= b->lb[i] && x[i] <= b->ub[i]))
+            return 0;
+    return 1;
+}
+
+int ko_branch_follow(const ko_model *m, double th0, double fq0, double th1,
+                     double fq1, const double *x0, const double *w,
+                     const double *lb, const double *ub,
+                     const ko_solver_opts *opts, double *x,
+                     ko_solve_info *info, double *theta_fold)
+{
+    const int n = m->cls->nx, N = n + 1;
+    branch b = {m, th0, fq0, th1 - th0, fq1 - fq0, w, lb, ub, n, 1.0};
+    double A[NMAX * NMAX], dinv[NMAX], g[KO_MAX_X], t[NMAX];
+    double z[NMAX], zn[NMAX], zp[NMAX], dz[NMAX];
+    int piv[NMAX];
+
+    memcpy(z, x0, (size_t)n * sizeof *z);
+    z[n] = 0.0;
+    /* Initial tangent: dx/dlambda = -J_x^-1 g_lambda, with lambda growing.
+     * The last row (0, ..., 0, 1) makes the augmented solve give it. */
+    for (int i = 0; i < n; i++)
+        t[i] = 0.0;
+    t[n] = 1.0;
+    if (augmented(&b, z, 0.0, t, A, piv, dinv, g) != 0)
+        return KO_FOLLOW_LOST;
+    tangent(&b, A, piv, dinv, t); /* sigma2 = 1 so far: scale it now */
+    double v2 = 0.0;
+    for (int i = 0; i < n; i++)
+        v2 += (t[i] / t[n]) * (t[i] / t[n]);
+    b.sigma2 = v2 > 1e-24 ? v2 : 1e-24;
+    for (int i = 0; i < n; i++)
+        t[i] /= t[n];
+    t[n] = 1.0;
+    {
+        double s = sqrt(v2 / b.sigma2 + 1.0);
+        for (int i = 0; i <= n; i++)
+            t[i] /= s;
+    }
+
+    double ds = 0.1;
+    for (int step = 0; step < FOLLOW_STEPS; step++) {
+        for (int i = 0; i <= n; i++)
+            zp[i] = zn[i] = z[i] + ds * t[i];
+        int ok = 0, its = 0;
+        for (; its < CORRECT_ITER && in_box(&b, zn); its++) {
+            if (augmented(&b, zn, zn[n], t, A, piv, dinv, g) != 0)
+                break;
+            double gmax = 0.0;
+            for (int i = 0; i < n; i++)
+                gmax = fmax(gmax, fabs(g[i]));
+            if (gmax <= opts->ftol) {
+                ok = 1;
+                break;
+            }
+            double r = zn[n] - zp[n];
+            r *= t[n];
+            for (int i = 0; i < n; i++)
+                r += t[i] * (zn[i] - zp[i]) / b.sigma2;
+            for (int i = 0; i < n; i++)
+                dz[i] = -g[i];
+            dz[n] = -r;
+            lu_apply(N, A, piv, dinv, dz);
+            for (int i = 0; i <= n; i++)
+                zn[i] += dz[i];
+        }
+        if (!ok) {
+            if ((ds *= 0.5) < 1e-7)
+                return KO_FOLLOW_LOST;
+            continue;
+        }
+        /* the tangent at the new point, oriented by the old one */
+        double tn[NMAX];
+        tangent(&b, A, piv, dinv, tn);
+        if (zn[n] >= 1.0) {
+            /* past the target frame: interpolate to it and polish */
+            double f = (1.0 - z[n]) / (zn[n] - z[n]);
+            for (int i = 0; i < n; i++)
+                x[i] = z[i] + f * (zn[i] - z[i]);
+            int rc = ko_newton_solve(m, th1, fq1, w, lb, ub, x, opts, info);
+            if (rc < 0)
+                return rc;
+            return info->converged ? KO_FOLLOW_REACHED : KO_FOLLOW_LOST;
+        }
+        if (tn[n] <= 0.0 && ds > 1e-3) {
+            /* past a fold: come closer in shorter steps, to place it */
+            ds *= 0.25;
+            continue;
+        }
+        if (tn[n] <= 0.0) {
+            /* lambda' changed sign between z and zn: the fold.  With
+             * lambda' linear in arclength over the step, lambda peaks at
+             * s* = ds t_a / (t_a - t_b), lambda* = lambda_a + s* t_a / 2. */
+            double sstar = ds * t[n] / (t[n] - tn[n]);
+            double lstar = z[n] + 0.5 * sstar * t[n];
+            *theta_fold = th0 + lstar * (th1 - th0);
+            return KO_FOLLOW_FOLD;
+        }
+        memcpy(z, zn, sizeof z);
+        memcpy(t, tn, sizeof t);
+        if (its <= 3 && ds < 0.5)
+            ds = fmin(1.5 * ds, 0.5);
+    }
+    return KO_FOLLOW_LOST;
+}
+
+int ko_lattice_guess(const ko_model *m, int j, const double *base,
+                     const double *lb, const double *ub, double *x)
+{
+    /* fractional parts of 1/phi and the generalised golden ratios: the
+     * points fill the box evenly for any number of them */
+    static const double step[4] = {0.6180339887498949, 0.7548776662466927,
+                                   0.5698402909980532, 0.4142135623730951};
+    const int nx = m->cls->nx;
+    const int *br = m->cls->bound_reason;
+    int c = 0;
+    memcpy(x, base, (size_t)nx * sizeof *x);
+    for (int i = 0; br && i < nx; i++) {
+        if (br[i] == KO_REASON_OK || !isfinite(lb[i]) || !isfinite(ub[i]))
+            continue;
+        double u = 0.5 + j * step[c++ % 4];
+        x[i] = lb[i] + (0.1 + 0.8 * (u - floor(u))) * (ub[i] - lb[i]);
+    }
+    return c == 0;
+}
