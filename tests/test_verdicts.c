@@ -284,6 +284,102 @@ static void an_allowed_fold_jumps_to_the_other_branch(void **state)
     free(text);
 }
 
+/* Column `name` of every row of a sweep CSV, into v (at most nmax). */
+static int column_values(const char *csv, const char *name, double *v,
+                         int nmax)
+{
+    int c = csv_column(csv, name), n = 0;
+    assert_true(c >= 0);
+    for (const char *l = strchr(csv, '\n') + 1; *l && n < nmax;
+         l = strchr(l, '\n') + 1)
+        v[n++] = field(l, c);
+    return n;
+}
+
+/* Both models are linear in their forces and Fq together: a sweep at any
+ * load has the same geometry, and its forces in proportion.  The sweep
+ * CSV has 12 significant digits; 1e-9 relative is the test's claim. */
+static void the_load_does_not_change_the_geometry(const char *problem,
+                                                  const char *const *geo,
+                                                  const char *const *forces,
+                                                  double fq_file)
+{
+    enum { NMAX = 1000 };
+    static const char *const loads[] = {"quadriceps.force=1e-6",
+                                        "quadriceps.force=1e-3",
+                                        "quadriceps.force=1",
+                                        "quadriceps.force=1e6"};
+    static const double fqs[] = {1e-6, 1e-3, 1.0, 1e6};
+    double *ref = malloc(NMAX * sizeof *ref), *v = malloc(NMAX * sizeof *v);
+    cli_result r = cli_run("sweep", problem, NULL);
+    assert_int_equal(r.status, 0);
+    for (int li = 0; li < 4; li++) {
+        cli_result s = cli_run("sweep", problem, "--set", loads[li], NULL);
+        assert_int_equal(s.status, 0);
+        int nconv = column_values(s.out, "converged", v, NMAX);
+        for (int k = 0; k < nconv; k++)
+            assert_true(v[k] == 1.0);
+        for (int pass = 0; pass < 2; pass++) {
+            const char *const *cols = pass ? forces : geo;
+            for (int c = 0; cols[c]; c++) {
+                int n = column_values(r.out, cols[c], ref, NMAX);
+                assert_int_equal(column_values(s.out, cols[c], v, NMAX), n);
+                const double sc = pass ? fqs[li] / fq_file : 1.0;
+                for (int k = 0; k < n; k++) {
+                    double want = ref[k] * sc;
+                    if (fabs(v[k] - want) > 1e-9 * fmax(fabs(want), sc)) {
+                        print_error("%s at %s, frame %d: %.12g, want %.12g\n",
+                                    cols[c], loads[li], k, v[k], want);
+                        fail();
+                    }
+                }
+            }
+        }
+        cli_free(&s);
+    }
+    cli_free(&r);
+    free(ref);
+    free(v);
+}
+
+static void hinged_geometry_is_independent_of_the_load(void **state)
+{
+    (void)state;
+    static const char *const geo[] = {"tp",     "tf",     "tx", "ty",
+                                      "alpha",  "ma_pl",  "ma_eff",
+                                      "ma_eff_thesis", "Fr_over_Fq", NULL};
+    static const char *const forces[] = {"Fr", "Fpl", "Fq", NULL};
+    the_load_does_not_change_the_geometry(
+        KO_SOURCE_DIR "/problems/hinged_thesis.yaml", geo, forces, 1000.0);
+}
+
+static void natural_geometry_is_independent_of_the_load(void **state)
+{
+    (void)state;
+    static const char *const geo[] = {"h",    "tx",     "ty",    "phi1",
+                                      "phi2", "alpha",  "beta",  "ma_act",
+                                      "ma_eff", "Fr_over_Fq", NULL};
+    static const char *const forces[] = {"Fr", "Fpl", "Fq", NULL};
+    the_load_does_not_change_the_geometry(
+        KO_SOURCE_DIR "/problems/natural_yz.yaml", geo, forces, 250.0);
+}
+
+static void a_vanishing_load_is_refused(void **state)
+{
+    (void)state;
+    static const char *const bad[] = {"quadriceps.force=0",
+                                      "quadriceps.force=1e-310",
+                                      "quadriceps.force=-5",
+                                      "quadriceps.force=1e300"};
+    for (int i = 0; i < 4; i++) {
+        cli_result s = cli_run("sweep", KO_SOURCE_DIR "/problems/hinged_thesis.yaml",
+                               "--set", bad[i], NULL);
+        assert_int_equal(s.status, 2);
+        assert_non_null(strstr(s.err, "quadriceps.force"));
+        cli_free(&s);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -291,6 +387,9 @@ int main(void)
         cmocka_unit_test(a_stopped_sweep_counts_failed_and_unreached_frames),
         cmocka_unit_test(a_fold_is_named_with_its_angle),
         cmocka_unit_test(an_allowed_fold_jumps_to_the_other_branch),
+        cmocka_unit_test(hinged_geometry_is_independent_of_the_load),
+        cmocka_unit_test(natural_geometry_is_independent_of_the_load),
+        cmocka_unit_test(a_vanishing_load_is_refused),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -153,6 +153,14 @@ struct ko_model_class {
      * reported when a solution is pinned at a bound of unknown i. */
     void (*bounds)(const void *self, double *lb, double *ub);
     const int *bound_reason;
+    /* The load (N) at which every frame is solved, for a model whose
+     * residual is linear in its forces (the unknowns and outputs in N)
+     * and fq together, its other rows free of forces: the sweep solves at
+     * fq_ref and scales the forces by fq / fq_ref, so that the tolerance
+     * means the same at any load and every geometric output (moment arms,
+     * positions, angles) is the same for any fq > 0.  The default weights
+     * and initial guess are meant for this load.  0: solved at fq. */
+    double fq_ref;
 
     /* Fills ctx->c for the frame (ctx->theta and ctx->fq are set); NULL
      * if the model keeps no per-frame constants.  Returns 0, or > 0 if the

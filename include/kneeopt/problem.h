@@ -60,6 +60,12 @@ typedef struct ko_problem {
                                      --set overrides, for run records */
 } ko_problem;
 
+/* The loads kneeopt solves (N): every force scales with the quadriceps
+ * force, so any positive normal number would do for the equations; below
+ * 1e-30 N or above 1e12 N a load is a typing error, not a knee. */
+#define KO_FQ_MIN 1e-30
+#define KO_FQ_MAX 1e12
+
 /*
  * Reads a problem file and applies command-line overrides.
  *   sets:  nsets strings "KEY=VALUE" (from --set), applied to the file's

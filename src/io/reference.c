@@ -54,7 +54,10 @@ void ko_problem_reference(FILE *out)
         "name)");
     row(out, "description", "", "no", "free text");
     row(out, "quadriceps.force", "N", "yes",
-        "quadriceps force Fq (> 0); forces scale linearly with it");
+        "quadriceps force Fq, 1e-30 to 1e12; forces scale linearly with "
+        "it, and every frame is solved at the model's reference load "
+        "(hinged 1000 N, natural 250 N) and scaled, so moment arms, "
+        "positions and angles do not depend on it");
     row(out, "flexion.start", "deg", "yes", "first flexion angle (-90..180)");
     row(out, "flexion.stop", "deg", "yes",
         "last flexion angle (>= start); angles are start + i*step <= stop");

@@ -494,6 +494,7 @@ const ko_model_class ko_model_class_natural = {
     .defaults = defaults,
     .bounds = bounds,
     .bound_reason = bound_reason,
+    .fq_ref = 250.0, /* the thesis's load, for which the weights are set */
     .frame = frame,
     .residual = residual,
     .check = check,

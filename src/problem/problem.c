@@ -21,11 +21,11 @@ int ko_problem_check_scalar(const ko_problem *p, const char *path, double value,
         return KO_ERR_NONFINITE;
     }
     if (strcmp(path, "quadriceps.force") == 0) {
-        if (!(value > 0.0)) {
+        if (!(value >= KO_FQ_MIN && value <= KO_FQ_MAX)) {
             snprintf(msg, len,
                      "quadriceps.force = %g is out of range; "
-                     "expected a value > 0 N",
-                     value);
+                     "expected %g to %g N",
+                     value, KO_FQ_MIN, KO_FQ_MAX);
             return KO_ERR_RANGE;
         }
         return KO_OK;

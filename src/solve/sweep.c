@@ -95,6 +95,12 @@ static void predict(int nx, const history *h, double theta, const double *lb,
     }
 }
 
+/* A quantity in newtons scales with the load. */
+static int is_force(const char *unit)
+{
+    return unit && strcmp(unit, "N") == 0;
+}
+
 void ko_frame_unsolved(ko_frame *fr, double theta, double fq, int reason,
                        double residual, int iterations)
 {
@@ -112,16 +118,19 @@ void ko_frame_unsolved(ko_frame *fr, double theta, double fq, int reason,
 }
 
 /* A solved frame keeps its state and outputs; a failed one is blanked
- * (its last iterate, pinned at a bound or extrapolated, is no answer). */
+ * (its last iterate, pinned at a bound or extrapolated, is no answer).
+ * The state was solved at load fs (fq_ref, see ko_model_class); the
+ * frame is stored at its own load fq, its forces scaled by fq / fs. */
 static void store(const ko_model *m, ko_frame *fr, double theta, double fq,
-                  const double *x, const ko_solve_info *info, int its,
-                  const ko_frame_ctx *known)
+                  double fs, const double *x, const ko_solve_info *info,
+                  int its, const ko_frame_ctx *known)
 {
     if (!info->converged) {
         ko_frame_unsolved(fr, theta, fq, info->reason, info->residual, its);
         return;
     }
-    const int n = m->cls->nx;
+    const ko_model_class *cls = m->cls;
+    const int n = cls->nx;
     fr->theta = theta;
     fr->fq = fq;
     memcpy(fr->x, x, (size_t)n * sizeof *x);
@@ -130,10 +139,19 @@ static void store(const ko_model *m, ko_frame *fr, double theta, double fq,
     for (int i = 0; i < KO_MAX_OUT; i++)
         fr->out[i] = NAN;
     ko_frame_ctx ctx;
-    if (known && known->theta == theta && known->fq == fq)
-        m->cls->outputs(m->self, known, x, fr->out);
-    else if (ko_model_frame(m, theta, fq, &ctx) == 0)
-        m->cls->outputs(m->self, &ctx, x, fr->out);
+    if (known && known->theta == theta && known->fq == fs)
+        cls->outputs(m->self, known, x, fr->out);
+    else if (ko_model_frame(m, theta, fs, &ctx) == 0)
+        cls->outputs(m->self, &ctx, x, fr->out);
+    if (fs != fq) {
+        const double sc = fq / fs;
+        for (int i = 0; i < n; i++)
+            if (is_force(cls->x_units[i]))
+                fr->x[i] *= sc;
+        for (int j = 0; j < cls->nout; j++)
+            if (is_force(cls->out_units[j]))
+                fr->out[j] = fr->out[j] == fs ? fq : fr->out[j] * sc;
+    }
     fr->residual = info->residual;
     fr->iterations = its;
     fr->converged = 1;
@@ -216,12 +234,29 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
         return KO_ERR_ARG;
     const int nx = m->cls->nx;
     m->cls->bounds(m->self, lb, ub);
+    /* Every frame is solved at the model's reference load when it has one
+     * (ko_model_class.fq_ref), the initial guess's forces scaled to it. */
+    const double fr = m->cls->fq_ref;
+    double x0n[KO_MAX_X];
+    memcpy(x0n, x0, (size_t)nx * sizeof *x0n);
+    if (fr > 0.0 && n > 0) {
+        const double f_first = fq ? fq[0] : fq0;
+        if (!(f_first > 0.0) || !isfinite(f_first))
+            return KO_ERR_ARG;
+        for (int i = 0; i < nx; i++)
+            if (is_force(m->cls->x_units[i]))
+                x0n[i] *= fr / f_first;
+    }
+    x0 = x0n;
     st.nframes = n;
     st.first_failed = n;
     st.first_fold = NAN;
 
     for (size_t k = 0; k < n; k++) {
-        const double th = theta[k], f = fq ? fq[k] : fq0;
+        const double th = theta[k], fp = fq ? fq[k] : fq0;
+        const double f = fr > 0.0 ? fr : fp; /* the load solved at */
+        if (fr > 0.0 && !(fp > 0.0 && isfinite(fp)))
+            return abort_sweep(KO_ERR_ARG, frames, theta, fq, fq0, k, n);
         int its = 0;
         double fold = NAN; /* a fold met on the way to this frame */
         fctx.theta = NAN; /* built below where the frame is solved directly */
@@ -264,6 +299,28 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                 st.nfev += pol.nfev;
                 if (pol.converged || pol.residual < info.residual)
                     info = pol;
+            }
+            if (info.converged) {
+                /* Polish the first frame far below the tolerance: every
+                 * later frame starts from it, so the sweep then does not
+                 * depend on where the assembly began (the same at any
+                 * load, from any nearby guess).  Newton converges
+                 * quadratically here; kept only if it holds. */
+                ko_solver_opts po = opts;
+                ko_solve_info pi;
+                double xs[KO_MAX_X];
+                memcpy(xs, x, (size_t)nx * sizeof *x);
+                po.ftol = 1e-4 * opts.ftol;
+                po.max_iter = 3;
+                rc = ko_newton_solve(m, th, f, w, lb, ub, x, &po, &pi);
+                if (rc < 0)
+                    return abort_sweep(rc, frames, theta, fq, fq0, k, n);
+                its += pi.iterations;
+                st.nfev += pi.nfev;
+                if (pi.converged)
+                    info = pi;
+                else
+                    memcpy(x, xs, (size_t)nx * sizeof *x);
             }
         } else {
             predict(nx, &hist, th, lb, ub, x);
@@ -381,7 +438,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
             info.reason = KO_REASON_BRANCH_JUMP;
             fold = pending_fold;
         }
-        store(m, &frames[k], th, f, x, &info, its, &fctx);
+        store(m, &frames[k], th, fp, f, x, &info, its, &fctx);
         frames[k].fold_theta = fold;
         if (info.reason == KO_REASON_FOLD)
             pending_fold = fold;
