@@ -13,8 +13,8 @@
  * from [J_x, G_lambda; t^T] t' = e_{n+1}.  The tangent's lambda component
  * changes sign exactly at a fold; if the branch reaches lambda = 1 first,
  * the frame simply needed the detour.  x is measured in units of the
- * branch's initial slope |dx/dlambda|, so that both parts of the tangent
- * start at the same size.  G_lambda is a central difference in lambda
+ * unknown's own initial slope |dx_i/dlambda|, so that every part of the
+ * tangent starts at the same size.  G_lambda is a central difference in lambda
  * (the models give no theta derivative; 1e-6 of a frame step leaves
  * about 1e-10 relative error, far below what the tangent needs).
  */
@@ -29,7 +29,7 @@ enum { NMAX = KO_MAX_X + 1 };
 #include "solve/lu.h"
 
 enum {
-    FOLLOW_STEPS = 80, /* accepted or rejected arclength steps */
+    FOLLOW_STEPS = 200, /* accepted or rejected arclength steps */
     CORRECT_ITER = 8   /* Newton iterations of a corrector */
 };
 
@@ -38,7 +38,7 @@ typedef struct branch {
     double th0, fq0, dth, dfq;
     const double *w, *lb, *ub;
     int n;
-    double sigma2; /* x's metric: |dx|^2 / sigma2 */
+    double s2[KO_MAX_X]; /* x's metric: sum dx_i^2 / s2_i */
 } branch;
 
 /* Weighted residual g at (x, lambda), and the weighted J_x when J is not
@@ -67,31 +67,37 @@ static int gres(const branch *b, const double *x, double lam, double *g,
     return 0;
 }
 
-/* The augmented matrix [J_x, g_lambda; t_x^T / sigma2, t_lambda] at
- * (x, lambda) into A ((n+1) x (n+1)), factorised, and g into g.  Returns
- * 0, or nonzero (undefined, or singular). */
+/* The augmented matrix [J_x, g_lambda; t_x^T / s2, t_lambda] at
+ * (x, lambda) into A ((n+1) x (n+1)), factorised, and g into g.  g_lambda
+ * is gl, computed afresh when `fresh` (two more residuals), else the
+ * caller's: the corrector keeps the step's first one (a chord in that
+ * column only), the tangent takes a fresh one.  Returns 0, or nonzero
+ * (undefined, or singular). */
 static int augmented(const branch *b, const double *x, double lam,
                      const double *t, double *A, int *piv, double *dinv,
-                     double *g)
+                     double *g, double *gl, int fresh)
 {
     const int n = b->n, N = n + 1;
     double J[KO_MAX_X * KO_MAX_X], gp[KO_MAX_X], gm[KO_MAX_X];
     const double h = 1e-6;
     int rc = gres(b, x, lam, g, J);
-    if (rc == 0)
+    if (rc == 0 && fresh) {
         rc = gres(b, x, lam + h, gp, NULL);
-    if (rc == 0)
-        rc = gres(b, x, lam - h, gm, NULL);
+        if (rc == 0)
+            rc = gres(b, x, lam - h, gm, NULL);
+        for (int i = 0; rc == 0 && i < n; i++)
+            gl[i] = (gp[i] - gm[i]) / (2.0 * h);
+    }
     if (rc != 0)
         return rc;
     double amax = 0.0;
     for (int i = 0; i < n; i++) {
         for (int j = 0; j < n; j++)
             A[i * N + j] = J[i * n + j];
-        A[i * N + n] = (gp[i] - gm[i]) / (2.0 * h);
+        A[i * N + n] = gl[i];
     }
     for (int j = 0; j < n; j++)
-        A[n * N + j] = t[j] / b->sigma2;
+        A[n * N + j] = t[j] / b->s2[j];
     A[n * N + n] = t[n];
     for (int k = 0; k < N * N; k++)
         amax = fmax(amax, fabs(A[k]));
@@ -110,7 +116,7 @@ static void tangent(const branch *b, const double *A, const int *piv,
     lu_apply(n + 1, A, piv, dinv, t);
     double s = 0.0;
     for (int i = 0; i < n; i++)
-        s += t[i] * t[i] / b->sigma2;
+        s += t[i] * t[i] / b->s2[i];
     s = sqrt(s + t[n] * t[n]);
     for (int i = 0; i <= n; i++)
         t[i] /= s;
@@ -131,7 +137,7 @@ int ko_branch_follow(const ko_model *m, double th0, double fq0, double th1,
                      ko_solve_info *info, double *theta_fold)
 {
     const int n = m->cls->nx, N = n + 1;
-    branch b = {m, th0, fq0, th1 - th0, fq1 - fq0, w, lb, ub, n, 1.0};
+    branch b = {m, th0, fq0, th1 - th0, fq1 - fq0, w, lb, ub, n, {0}};
     double A[NMAX * NMAX], dinv[NMAX], g[KO_MAX_X], t[NMAX];
     double z[NMAX], zn[NMAX], zp[NMAX], dz[NMAX];
     int piv[NMAX];
@@ -140,21 +146,29 @@ int ko_branch_follow(const ko_model *m, double th0, double fq0, double th1,
     z[n] = 0.0;
     /* Initial tangent: dx/dlambda = -J_x^-1 g_lambda, with lambda growing.
      * The last row (0, ..., 0, 1) makes the augmented solve give it. */
-    for (int i = 0; i < n; i++)
+    for (int i = 0; i < n; i++) {
         t[i] = 0.0;
+        b.s2[i] = 1.0;
+    }
     t[n] = 1.0;
-    if (augmented(&b, z, 0.0, t, A, piv, dinv, g) != 0)
+    double gl[KO_MAX_X];
+    if (augmented(&b, z, 0.0, t, A, piv, dinv, g, gl, 1) != 0)
         return KO_FOLLOW_LOST;
-    tangent(&b, A, piv, dinv, t); /* sigma2 = 1 so far: scale it now */
-    double v2 = 0.0;
-    for (int i = 0; i < n; i++)
-        v2 += (t[i] / t[n]) * (t[i] / t[n]);
-    b.sigma2 = v2 > 1e-24 ? v2 : 1e-24;
-    for (int i = 0; i < n; i++)
-        t[i] /= t[n];
+    tangent(&b, A, piv, dinv, t);
+    /* Each unknown in units of its own initial slope (floored at 1e-3 of
+     * its size): a jump in any one of them, a contact parameter as much
+     * as a force, then shows in the metric. */
+    for (int i = 0; i < n; i++) {
+        double v = t[i] / t[n], fl = 1e-3 * (fabs(z[i]) + 1e-3);
+        b.s2[i] = fmax(v * v, fl * fl);
+        t[i] = v;
+    }
     t[n] = 1.0;
     {
-        double s = sqrt(v2 / b.sigma2 + 1.0);
+        double s = 1.0;
+        for (int i = 0; i < n; i++)
+            s += t[i] * t[i] / b.s2[i];
+        s = sqrt(s);
         for (int i = 0; i <= n; i++)
             t[i] /= s;
     }
@@ -165,19 +179,22 @@ int ko_branch_follow(const ko_model *m, double th0, double fq0, double th1,
             zp[i] = zn[i] = z[i] + ds * t[i];
         int ok = 0, its = 0;
         for (; its < CORRECT_ITER && in_box(&b, zn); its++) {
-            if (augmented(&b, zn, zn[n], t, A, piv, dinv, g) != 0)
+            if (augmented(&b, zn, zn[n], t, A, piv, dinv, g, gl, its == 0) !=
+                0)
                 break;
             double gmax = 0.0;
             for (int i = 0; i < n; i++)
                 gmax = fmax(gmax, fabs(g[i]));
             if (gmax <= opts->ftol) {
-                ok = 1;
+                /* converged: the tangent needs this point's g_lambda */
+                ok = its == 0 || augmented(&b, zn, zn[n], t, A, piv, dinv, g,
+                                           gl, 1) == 0;
                 break;
             }
             double r = zn[n] - zp[n];
             r *= t[n];
             for (int i = 0; i < n; i++)
-                r += t[i] * (zn[i] - zp[i]) / b.sigma2;
+                r += t[i] * (zn[i] - zp[i]) / b.s2[i];
             for (int i = 0; i < n; i++)
                 dz[i] = -g[i];
             dz[n] = -r;
@@ -193,6 +210,21 @@ int ko_branch_follow(const ko_model *m, double th0, double fq0, double th1,
         /* the tangent at the new point, oriented by the old one */
         double tn[NMAX];
         tangent(&b, A, piv, dinv, tn);
+        /* Step control (Allgower & Georg, sec. 6.1): the corrector must
+         * land near the prediction and the tangent turn little, or the
+         * step may have crossed to another branch (which is how a long
+         * step passes a fold unseen); else the step is shortened. */
+        double dist = 0.0, cosang = t[n] * tn[n];
+        for (int i = 0; i < n; i++) {
+            dist += (zn[i] - zp[i]) * (zn[i] - zp[i]) / b.s2[i];
+            cosang += t[i] * tn[i] / b.s2[i];
+        }
+        dist = sqrt(dist + (zn[n] - zp[n]) * (zn[n] - zp[n]));
+        if (dist > 0.25 * ds || cosang < 0.97) {
+            if ((ds *= 0.5) < 1e-7)
+                return KO_FOLLOW_LOST;
+            continue;
+        }
         if (zn[n] >= 1.0) {
             /* past the target frame: interpolate to it and polish */
             double f = (1.0 - z[n]) / (zn[n] - z[n]);
