@@ -284,6 +284,33 @@ static void an_allowed_fold_jumps_to_the_other_branch(void **state)
     free(text);
 }
 
+/* A design that an earlier kneeopt called feasible (ma_eff_mean and
+ * Fr_max reported, every frame converged at 0.2 deg steps): Newton
+ * stepped from 11.2 to 11.4 deg across a fold onto another branch (tp
+ * 4.02 -> 3.61).  In 0.01 deg steps the fold is plain; both must name
+ * it at the same angle. */
+static void a_fold_crossed_in_one_step_is_found(void **state)
+{
+    (void)state;
+    double at[2];
+    for (int pass = 0; pass < 2; pass++) {
+        cli_result e = cli_run(
+            "evaluate", DESIGN, "--set", "hinge.x=3.251450248807669", "--set",
+            "hinge.y=5.688992058858275", "--set",
+            "ligament.length=7.049540032679214", "--set",
+            "shape.distal=-0.07992502991110087", "--set",
+            "shape.trochlea=-0.05402950253337622", "--set",
+            pass ? "flexion.step=0.01" : "flexion.step=0.2", NULL);
+        assert_int_equal(e.status, 1);
+        const char *f = strstr(e.out, "folds at theta = ");
+        assert_non_null(f);
+        at[pass] = strtod(f + strlen("folds at theta = "), NULL);
+        cli_free(&e);
+    }
+    assert_true(at[0] > 11.2 && at[0] < 11.4);
+    assert_true(fabs(at[0] - at[1]) < 1e-3);
+}
+
 /* Column `name` of every row of a sweep CSV, into v (at most nmax). */
 static int column_values(const char *csv, const char *name, double *v,
                          int nmax)
@@ -387,6 +414,7 @@ int main(void)
         cmocka_unit_test(a_stopped_sweep_counts_failed_and_unreached_frames),
         cmocka_unit_test(a_fold_is_named_with_its_angle),
         cmocka_unit_test(an_allowed_fold_jumps_to_the_other_branch),
+        cmocka_unit_test(a_fold_crossed_in_one_step_is_found),
         cmocka_unit_test(hinged_geometry_is_independent_of_the_load),
         cmocka_unit_test(natural_geometry_is_independent_of_the_load),
         cmocka_unit_test(a_vanishing_load_is_refused),
