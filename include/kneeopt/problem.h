@@ -23,6 +23,11 @@ extern "C" {
 #define KO_STUDY_MAX_KEYS 2
 #define KO_STUDY_MAX_ANGLES 16
 #define KO_KEY_MAX 128
+/* Largest problem file (each base file too) and CSV table read, in bytes:
+ * far above any real one (the shipped problems are a few kB), low enough
+ * that a wrong file name is refused at once instead of read into memory. */
+#define KO_MAX_PROBLEM_FILE_BYTES (16u << 20)
+#define KO_MAX_TABLE_FILE_BYTES (1u << 20)
 
 /* One varied key of a study. */
 typedef struct ko_study_axis {

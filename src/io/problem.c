@@ -12,6 +12,7 @@
 #include "kneeopt/status.h"
 #include "io/ydoc.h"
 #include "io/loader.h"
+#include "io/infile.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -265,19 +266,43 @@ static int table(loader *L, const ko_param_desc *d, void *params)
     else
         snprintf(path, KO_PATH_MAX, "%.*s/%s", (int)(slash - n->file), n->file,
                  n->value);
-    FILE *f = fopen(path, "r");
-    if (!f)
-        return ko_ld_fail_at(L, n, d->path, KO_ERR_IO, "cannot open '%s': %s",
-                             path, strerror(errno));
+    /* Read whole (capped), so that a line of any length is one line: a
+     * long comment is never split into a comment and a data row. */
+    char *text = NULL, why[160];
+    size_t tlen = 0;
+    int errnum = 0;
+    const char *verb = "open";
+    int st = ko_infile_read(path, KO_MAX_TABLE_FILE_BYTES, "a table", &text,
+                            &tlen, &errnum, &verb, why, sizeof why);
+    if (st == KO_ERR_IO && errnum)
+        return ko_ld_fail_at(L, n, d->path, st, "cannot %s '%s': %s", verb,
+                             path, strerror(errnum));
+    if (st == KO_ERR_IO)
+        return ko_ld_fail_at(L, n, d->path, st, "'%s' %s", path, why);
+    if (st != KO_OK)
+        return st;
     double *rows = (double *)((char *)params + d->offset);
     size_t *count = (size_t *)((char *)params + d->count_offset);
-    char line[512];
-    int lineno = 0, st = KO_OK;
-    size_t nrows = 0;
-    while (fgets(line, sizeof line, f)) {
-        lineno++;
+    size_t nrows = 0, len;
+    const char *cl;
+    ko_lines it;
+    ko_lines_init(&it, text, tlen);
+    while (st == KO_OK && ko_lines_next(&it, &cl, &len)) {
+        int lineno = it.lineno;
+        char *line = (char *)cl; /* in our own copy of the file */
+        if (memchr(line, '\0', len)) {
+            snprintf(L->err, L->errlen,
+                     "%s:%d: contains a NUL byte; expected text (table of "
+                     "%s)",
+                     path, lineno, d->path);
+            st = KO_ERR_INPUT;
+            break;
+        }
+        /* end the line here, so that strtod cannot run on into the next
+         * one (it skips newlines as white space) */
+        line[len] = '\0';
         char *s = line + strspn(line, " \t");
-        if (*s == '#' || *s == '\n' || *s == '\r' || *s == '\0')
+        if (*s == '#' || *s == '\0')
             continue; /* comments and blank lines */
         double a, b;
         char *end;
@@ -296,8 +321,9 @@ static int table(loader *L, const ko_param_desc *d, void *params)
         s = end + strspn(end, " \t");
         if (*s == ',')
             s++;
+        s += strspn(s, " \t");
         b = strtod(s, &end);
-        if (end == s || end[strspn(end, " \t\r\n")] != '\0') {
+        if (end == s || end[strspn(end, " \t")] != '\0') {
             snprintf(L->err, L->errlen,
                      "%s:%d: expected two numbers "
                      "'%s' (table of %s)",
@@ -342,12 +368,7 @@ static int table(loader *L, const ko_param_desc *d, void *params)
         rows[2 * nrows + 1] = b;
         nrows++;
     }
-    if (st == KO_OK && ferror(f)) {
-        snprintf(L->err, L->errlen, "%s: read error: %s", path,
-                 strerror(errno));
-        st = KO_ERR_IO;
-    }
-    fclose(f);
+    free(text);
     if (st == KO_OK && nrows < d->min_count) {
         snprintf(L->err, L->errlen,
                  "%s: %zu rows; the spline through the "

@@ -9,6 +9,8 @@
  * type in one pass.
  */
 #include "io/ydoc.h"
+#include "io/infile.h"
+#include "kneeopt/problem.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -808,52 +810,6 @@ static const char *pool_add(ko_ydoc *doc, const char *name)
     return copy;
 }
 
-/* Reads the whole file; on KO_ERR_IO, *errnum says why and *verb what. */
-static int read_file(const char *path, char **text, size_t *len, int *errnum,
-                     const char **verb)
-{
-    FILE *fp;
-    char *buf = NULL, *p;
-    size_t cap = 0, n = 0, got;
-    int st = KO_OK;
-
-    *verb = "open";
-    fp = fopen(path, "rb");
-    if (!fp) {
-        *errnum = errno;
-        return KO_ERR_IO;
-    }
-    for (;;) {
-        if (n == cap) {
-            cap = cap ? 2 * cap : 4096;
-            p = cap > n ? realloc(buf, cap) : NULL;
-            if (!p) {
-                st = KO_ERR_NOMEM;
-                goto done;
-            }
-            buf = p;
-        }
-        got = fread(buf + n, 1, cap - n, fp);
-        n += got;
-        if (got == 0)
-            break;
-    }
-    if (ferror(fp)) {
-        *errnum = errno ? errno : EIO;
-        *verb = "read";
-        st = KO_ERR_IO;
-    }
-done:
-    fclose(fp);
-    if (st) {
-        free(buf);
-        return st;
-    }
-    *text = buf;
-    *len = n;
-    return KO_OK;
-}
-
 /* A base path is relative to the directory of the file that names it. */
 static char *resolve_base(const char *from, const char *base)
 {
@@ -948,17 +904,24 @@ static int apply_base(loader *ld, ko_ynode **rootp)
 }
 
 /* A file that cannot be read: a base file is reported at the `base:` line
- * naming it (`from`), the top file by its name alone. */
+ * naming it (`from`), the top file by its name alone.  errnum 0: kneeopt
+ * refused it, for the reason in `why`. */
 static int file_err(loader *ld, const ko_ynode *from, const char *file,
-                    int status, const char *verb, int errnum)
+                    int status, const char *verb, int errnum, const char *why)
 {
-    if (from)
+    if (from && errnum)
         return set_err(ld->err, ld->errlen, status,
                        "%s:%d:%d: base '%s': cannot %s '%s': %s", from->file,
                        from->line, from->col, from->value, verb, file,
                        strerror(errnum));
-    return set_err(ld->err, ld->errlen, status, "%s: cannot %s: %s", file, verb,
-                   strerror(errnum));
+    if (from)
+        return set_err(ld->err, ld->errlen, status,
+                       "%s:%d:%d: base '%s': '%s' %s", from->file, from->line,
+                       from->col, from->value, file, why);
+    if (errnum)
+        return set_err(ld->err, ld->errlen, status, "%s: cannot %s: %s", file,
+                       verb, strerror(errnum));
+    return set_err(ld->err, ld->errlen, status, "%s: %s", file, why);
 }
 
 static int load_tree(loader *ld, const char *path, const ko_ynode *from,
@@ -969,6 +932,7 @@ static int load_tree(loader *ld, const char *path, const ko_ynode *from,
     size_t len = 0;
     int st, errnum = 0, pushed = 0, parser_ready = 0, i;
     const char *verb;
+    char why[160];
     struct stat fst;
     pctx pc;
     ko_ynode *root = NULL;
@@ -988,13 +952,14 @@ static int load_tree(loader *ld, const char *path, const ko_ynode *from,
         return KO_ERR_PARSE;
     }
 
-    st = read_file(file, &text, &len, &errnum, &verb);
+    st = ko_infile_read(file, KO_MAX_PROBLEM_FILE_BYTES, "a problem file",
+                        &text, &len, &errnum, &verb, why, sizeof why);
     if (st == KO_ERR_IO)
-        return file_err(ld, from, file, st, verb, errnum);
+        return file_err(ld, from, file, st, verb, errnum, why);
     if (st)
         return st;
     if (stat(file, &fst) != 0) {
-        st = file_err(ld, from, file, KO_ERR_IO, "stat", errno);
+        st = file_err(ld, from, file, KO_ERR_IO, "stat", errno, "");
         goto fail;
     }
     for (i = 0; i < ld->depth; i++) {

@@ -77,7 +77,10 @@ typedef struct ko_ydoc ko_ydoc;
  *
  * On failure *out is NULL and, if errlen > 0, `err` holds a NUL-terminated
  * message "FILE:LINE:COL: what" (just "FILE: what" when the top file cannot
- * be read).  Rejected: YAML syntax errors (libyaml's message and mark),
+ * be read).  Rejected: a file that is not a regular file (a device, FIFO or
+ * directory: refused before any read, so /dev/zero or a FIFO cannot hang
+ * the reader) or is larger than KO_MAX_PROBLEM_FILE_BYTES, YAML syntax
+ * errors (libyaml's message and mark),
  * duplicate keys, anchors and aliases, tags, keys that are not scalars,
  * more than one document, an empty file or a top level that is not a
  * mapping, nesting deeper than KO_YDOC_MAX_NESTING, a `base:` that is not a

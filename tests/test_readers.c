@@ -1,0 +1,268 @@
+/*
+ * test_readers.c - regressions of issue 9, item 6: readers without limits
+ * or traps.  What broke:
+ *   - the CSV table reader read 511-byte pieces, so a comment longer than
+ *     510 characters ending in "45,20" became a data row (Fr at 45 deg of
+ *     natural_yz 208.6 -> 171.5 N, exit 0), and every line number after a
+ *     long line was one too high;
+ *   - a problem or table file that is /dev/zero never returned (or ate
+ *     memory), a FIFO blocked for ever, and no file had a size cap;
+ * Device and FIFO cases run in a child process with a memory limit and an
+ * alarm, so that a regression fails the test instead of the machine.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+
+#include "support/cli_run.h"
+
+#include "kneeopt/problem.h"
+#include "kneeopt/status.h"
+
+#define NATURAL KO_SOURCE_DIR "/problems/natural_yz.yaml"
+#define TABLE KO_SOURCE_DIR "/problems/data/tf_contact_default.csv"
+#define THESIS KO_SOURCE_DIR "/problems/hinged_thesis.yaml"
+
+static char tmpdir[256];
+
+static int setup(void **state)
+{
+    (void)state;
+    make_tmpdir(tmpdir, sizeof tmpdir);
+    return tmpdir[0] ? 0 : -1;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    return remove_tmpdir(tmpdir);
+}
+
+#define assert_contains(hay, needle)                                           \
+    do {                                                                       \
+        if (!strstr((hay), (needle)))                                          \
+            fail_msg("\"%s\" does not contain \"%s\"", (hay), (needle));       \
+    } while (0)
+
+/* The shipped table with `extra` inserted after the line "40,50.30";
+ * returns the path, and in *line the number of the inserted line. */
+static const char *table_with(const char *name, const char *extra, int *line)
+{
+    static char path[512];
+    char *t = slurp_file(TABLE);
+    assert_non_null(t);
+    char *ins = malloc(strlen(extra) + 2);
+    sprintf(ins, "+%s", extra);
+    char *e = edit_line(t, "40,50.30", ins, line);
+    assert_int_not_equal(*line, 0);
+    snprintf(path, sizeof path, "%s/%s", tmpdir, name);
+    write_file(path, e);
+    free(e);
+    free(ins);
+    free(t);
+    return path;
+}
+
+static char *sweep_csv(const char *table)
+{
+    char set[600];
+    snprintf(set, sizeof set, "tibiofemoral_contact.table=%s", table);
+    cli_result r = cli_run("sweep", NATURAL, "--set", set, "-q", NULL);
+    if (r.status != 0)
+        fail_msg("sweep with %s: %d: %s", table, r.status, r.err);
+    free(r.err);
+    return r.out;
+}
+
+static void long_table_comment_stays_a_comment(void **state)
+{
+    (void)state;
+    /* 509 x's put "45,20" exactly where the old 512-byte buffer split */
+    char comment[600];
+    snprintf(comment, sizeof comment, "# %0509d45,20", 0);
+    memset(comment + 2, 'x', 509);
+    int line;
+    const char *p = table_with("long_comment.csv", comment, &line);
+    char *want = sweep_csv(TABLE), *got = sweep_csv(p);
+    assert_string_equal(got, want); /* the comment changed nothing */
+    free(want);
+    free(got);
+    /* and a comment of 100,000 characters is one line too */
+    char *huge = malloc(100003);
+    huge[0] = '#';
+    memset(huge + 1, 'y', 100000);
+    strcpy(huge + 100001, "9");
+    p = table_with("huge_comment.csv", huge, &line);
+    want = sweep_csv(TABLE);
+    got = sweep_csv(p);
+    assert_string_equal(got, want);
+    free(want);
+    free(got);
+    free(huge);
+}
+
+static void table_line_numbers_count_long_lines_once(void **state)
+{
+    (void)state;
+    char *t = slurp_file(TABLE), *e1, *e2;
+    char comment[1200];
+    int line, bad;
+    comment[0] = '+';
+    comment[1] = '#';
+    memset(comment + 2, 'z', 1100);
+    comment[1102] = '\0';
+    e1 = edit_line(t, "40,50.30", comment, &line);
+    e2 = edit_line(e1, "50,46.92", "+oops", &bad);
+    char path[512], set[600], where[600];
+    snprintf(path, sizeof path, "%s/bad_after_long.csv", tmpdir);
+    write_file(path, e2);
+    snprintf(set, sizeof set, "tibiofemoral_contact.table=%s", path);
+    cli_result r = cli_run("sweep", NATURAL, "--set", set, NULL);
+    assert_int_equal(r.status, 2);
+    snprintf(where, sizeof where, "%s:%d: expected two numbers", path, bad);
+    assert_contains(r.err, where);
+    cli_free(&r);
+    free(t);
+    free(e1);
+    free(e2);
+}
+
+static void table_with_a_nul_byte_is_refused_at_its_line(void **state)
+{
+    (void)state;
+    char path[512], set[600], where[600];
+    snprintf(path, sizeof path, "%s/nul.csv", tmpdir);
+    FILE *f = fopen(path, "wb");
+    fputs("theta_deg,percent\n0,72\n10,65", f);
+    fputc('\0', f);
+    fputs("\n20,59\n30,54\n40,50\n", f);
+    fclose(f);
+    snprintf(set, sizeof set, "tibiofemoral_contact.table=%s", path);
+    cli_result r = cli_run("sweep", NATURAL, "--set", set, NULL);
+    assert_int_equal(r.status, 2);
+    snprintf(where, sizeof where, "%s:3: contains a NUL byte", path);
+    assert_contains(r.err, where);
+    cli_free(&r);
+}
+
+/* Runs `kneeopt sweep PROBLEM [--set SET]` in a child with 1 GB of address
+ * space and 30 s; returns its exit status, or 1000 + the signal that
+ * ended it, and its standard error in errbuf. */
+static int guarded_sweep(const char *problem, const char *set, char *errbuf,
+                         size_t len)
+{
+    char efile[512];
+    snprintf(efile, sizeof efile, "%s/guarded.err", tmpdir);
+    fflush(NULL);
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        struct rlimit rl = {1u << 30, 1u << 30};
+        setrlimit(RLIMIT_AS, &rl);
+        alarm(30);
+        FILE *o = fopen("/dev/null", "w"), *e = fopen(efile, "w");
+        const char *argv[] = {"kneeopt", "sweep", problem, "--set", set, NULL};
+        int argc = set ? 5 : 3;
+        int rc = ko_cli_main(argc, (char *const *)argv, o, e);
+        fclose(e);
+        _exit(rc);
+    }
+    int ws = 0;
+    waitpid(pid, &ws, 0);
+    char *t = slurp_file(efile);
+    snprintf(errbuf, len, "%s", t ? t : "");
+    free(t);
+    return WIFEXITED(ws) ? WEXITSTATUS(ws) : 1000 + WTERMSIG(ws);
+}
+
+static void device_problem_and_table_are_refused_at_once(void **state)
+{
+    (void)state;
+    char err[2048];
+    int rc = guarded_sweep("/dev/zero", NULL, err, sizeof err);
+    if (rc != 2)
+        fail_msg("sweep /dev/zero: %d: %s", rc, err);
+    assert_contains(err, "/dev/zero: is a device; a problem file must be a "
+                         "regular file");
+    rc = guarded_sweep(NATURAL, "tibiofemoral_contact.table=/dev/zero", err,
+                       sizeof err);
+    if (rc != 2)
+        fail_msg("table /dev/zero: %d: %s", rc, err);
+    assert_contains(err, "tibiofemoral_contact.table: '/dev/zero' is a "
+                         "device; a table must be a regular file");
+}
+
+static void fifo_problem_and_table_are_refused_without_blocking(void **state)
+{
+    (void)state;
+    char fifo[512], set[600], err[2048];
+    snprintf(fifo, sizeof fifo, "%s/fifo", tmpdir);
+    assert_int_equal(mkfifo(fifo, 0600), 0);
+    int rc = guarded_sweep(fifo, NULL, err, sizeof err);
+    if (rc != 2)
+        fail_msg("sweep FIFO: %d: %s", rc, err);
+    assert_contains(err, "is a FIFO; a problem file must be a regular file");
+    snprintf(set, sizeof set, "tibiofemoral_contact.table=%s", fifo);
+    rc = guarded_sweep(NATURAL, set, err, sizeof err);
+    if (rc != 2)
+        fail_msg("table FIFO: %d: %s", rc, err);
+    assert_contains(err, "is a FIFO; a table must be a regular file");
+    /* and a directory */
+    rc = guarded_sweep(tmpdir, NULL, err, sizeof err);
+    assert_int_equal(rc, 2);
+    assert_contains(err, "is a directory; a problem file must be");
+}
+
+/* A sparse file of n bytes (no disk space used). */
+static void sparse_file(const char *path, off_t n)
+{
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    assert_int_equal(ftruncate(fileno(f), n), 0);
+    fclose(f);
+}
+
+static void oversized_files_are_refused_with_the_cap(void **state)
+{
+    (void)state;
+    char path[512], set[600], want[300];
+    snprintf(path, sizeof path, "%s/huge.yaml", tmpdir);
+    sparse_file(path, (off_t)KO_MAX_PROBLEM_FILE_BYTES + 1);
+    cli_result r = cli_run("sweep", path, NULL);
+    assert_int_equal(r.status, 2);
+    snprintf(want, sizeof want,
+             "has %u bytes; a problem file may have at most %u (16 MiB)",
+             KO_MAX_PROBLEM_FILE_BYTES + 1, KO_MAX_PROBLEM_FILE_BYTES);
+    assert_contains(r.err, want);
+    cli_free(&r);
+
+    snprintf(path, sizeof path, "%s/huge.csv", tmpdir);
+    sparse_file(path, (off_t)KO_MAX_TABLE_FILE_BYTES + 1);
+    snprintf(set, sizeof set, "tibiofemoral_contact.table=%s", path);
+    r = cli_run("sweep", NATURAL, "--set", set, NULL);
+    assert_int_equal(r.status, 2);
+    snprintf(want, sizeof want, "a table may have at most %u (1 MiB)",
+             KO_MAX_TABLE_FILE_BYTES);
+    assert_contains(r.err, want);
+    cli_free(&r);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(long_table_comment_stays_a_comment),
+        cmocka_unit_test(table_line_numbers_count_long_lines_once),
+        cmocka_unit_test(table_with_a_nul_byte_is_refused_at_its_line),
+        cmocka_unit_test(device_problem_and_table_are_refused_at_once),
+        cmocka_unit_test(fifo_problem_and_table_are_refused_without_blocking),
+        cmocka_unit_test(oversized_files_are_refused_with_the_cap),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
