@@ -7,6 +7,8 @@
  *     long line was one too high;
  *   - a problem or table file that is /dev/zero never returned (or ate
  *     memory), a FIFO blocked for ever, and no file had a size cap;
+ *   - the duplicate-key check of a mapping was quadratic (80,000 keys: 17
+ *     s, 58 s at the top level with a base file).
  * Device and FIFO cases run in a child process with a memory limit and an
  * alarm, so that a regression fails the test instead of the machine.
  */
@@ -23,6 +25,7 @@
 
 #include "support/cli_run.h"
 
+#include "io/ydoc.h"
 #include "kneeopt/problem.h"
 #include "kneeopt/status.h"
 
@@ -254,6 +257,52 @@ static void oversized_files_are_refused_with_the_cap(void **state)
     cli_free(&r);
 }
 
+/* A mapping of many keys: the duplicate is found, with both lines (the
+ * hashed check must agree with the old linear one), and a base file of
+ * many keys merges. */
+static void many_keys_duplicate_found_and_merged(void **state)
+{
+    (void)state;
+    const int nkeys = 100000;
+    char path[512], base[512], err[512];
+    snprintf(path, sizeof path, "%s/many.yaml", tmpdir);
+    FILE *f = fopen(path, "w");
+    fprintf(f, "junk:\n");
+    for (int i = 0; i < nkeys; i++)
+        fprintf(f, "  k%d: %d\n", i, i);
+    fprintf(f, "  k4711: again\n");
+    fclose(f);
+    ko_ydoc *doc = NULL;
+    assert_int_equal(ko_ydoc_load(path, &doc, err, sizeof err), KO_ERR_PARSE);
+    char want[200];
+    snprintf(want, sizeof want,
+             "many.yaml:%d:3: duplicate key 'junk.k4711' (first defined at "
+             "line %d)",
+             nkeys + 2, 4711 + 2);
+    assert_contains(err, want);
+
+    /* base of many keys, and a file overriding every other one and adding
+     * as many */
+    snprintf(base, sizeof base, "%s/many_base.yaml", tmpdir);
+    f = fopen(base, "w");
+    for (int i = 0; i < nkeys; i++)
+        fprintf(f, "k%d: %d\n", i, i);
+    fclose(f);
+    f = fopen(path, "w");
+    fprintf(f, "base: many_base.yaml\n");
+    for (int i = 0; i < 2 * nkeys; i += 2)
+        fprintf(f, "k%d: -%d\n", i, i);
+    fclose(f);
+    assert_int_equal(ko_ydoc_load(path, &doc, err, sizeof err), KO_OK);
+    const ko_ynode *root = ko_ydoc_root(doc);
+    assert_int_equal(root->n, nkeys + nkeys / 2);
+    assert_string_equal(ko_ynode_get(root, "k4")->value, "-4");
+    assert_string_equal(ko_ynode_get(root, "k5")->value, "5");
+    assert_string_equal(ko_ynode_get(root, "k199998")->value, "-199998");
+    assert_string_equal(root->keys[nkeys], "k100000"); /* appended in order */
+    ko_ydoc_destroy(doc);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -263,6 +312,7 @@ int main(void)
         cmocka_unit_test(device_problem_and_table_are_refused_at_once),
         cmocka_unit_test(fifo_problem_and_table_are_refused_without_blocking),
         cmocka_unit_test(oversized_files_are_refused_with_the_cap),
+        cmocka_unit_test(many_keys_duplicate_found_and_merged),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

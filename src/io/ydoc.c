@@ -226,6 +226,86 @@ static int map_find(const ko_ynode *map, const char *key, size_t *idx)
     return map_find_n(map, key, strlen(key), idx);
 }
 
+/* An index of a mapping's keys for the duplicate check and for merging,
+ * so that a mapping of n keys costs O(n) rather than O(n^2) key
+ * comparisons (80,000 keys took 17 s).  Open addressing, slots hold
+ * entry index + 1 (0 = empty); small mappings are scanned instead. */
+#define KI_MIN_KEYS 16
+
+typedef struct keyindex {
+    size_t *slot; /* cap slots, or NULL while the mapping is small */
+    size_t cap;   /* a power of two, >= 2 * keys indexed */
+} keyindex;
+
+/* FNV-1a, 64-bit. */
+static uint64_t key_hash(const char *key, size_t len)
+{
+    uint64_t h = UINT64_C(14695981039346656037);
+    for (size_t i = 0; i < len; i++) {
+        h ^= (unsigned char)key[i];
+        h *= UINT64_C(1099511628211);
+    }
+    return h;
+}
+
+static void ki_insert(keyindex *ki, const ko_ynode *map, size_t idx)
+{
+    const char *k = map->keys[idx];
+    size_t m = ki->cap - 1, h = (size_t)key_hash(k, strlen(k)) & m;
+    while (ki->slot[h])
+        h = (h + 1) & m;
+    ki->slot[h] = idx + 1;
+}
+
+/* Indexes entries 0..map->n-1 afresh (when the mapping has grown). */
+static int ki_rebuild(keyindex *ki, const ko_ynode *map)
+{
+    size_t cap = 64;
+    while (cap < 2 * map->n + 2) {
+        if (cap > SIZE_MAX / 4 / sizeof *ki->slot)
+            return KO_ERR_NOMEM;
+        cap *= 2;
+    }
+    size_t *slot = calloc(cap, sizeof *slot);
+    if (!slot)
+        return KO_ERR_NOMEM;
+    free(ki->slot);
+    ki->slot = slot;
+    ki->cap = cap;
+    for (size_t i = 0; i < map->n; i++)
+        if (map->keys[i])
+            ki_insert(ki, map, i);
+    return KO_OK;
+}
+
+/* After map_append: index the new last entry. */
+static int ki_added(keyindex *ki, const ko_ynode *map)
+{
+    if (map->n < KI_MIN_KEYS)
+        return KO_OK;
+    if (!ki->slot || 2 * map->n + 2 > ki->cap)
+        return ki_rebuild(ki, map);
+    ki_insert(ki, map, map->n - 1);
+    return KO_OK;
+}
+
+static int ki_find(const keyindex *ki, const ko_ynode *map, const char *key,
+                   size_t *idx)
+{
+    if (!ki->slot)
+        return map_find(map, key, idx);
+    size_t len = strlen(key), m = ki->cap - 1;
+    for (size_t h = (size_t)key_hash(key, len) & m; ki->slot[h];
+         h = (h + 1) & m) {
+        const char *k = map->keys[ki->slot[h] - 1];
+        if (k && strcmp(k, key) == 0) {
+            *idx = ki->slot[h] - 1;
+            return 1;
+        }
+    }
+    return 0;
+}
+
 static void map_remove(ko_ynode *map, size_t idx)
 {
     size_t tail = map->n - idx - 1;
@@ -590,6 +670,7 @@ static int parse_map(pctx *pc, const yaml_event_t *start, const pathlink *where,
     sbuf sb;
     pathlink link;
     size_t idx;
+    keyindex ki = {NULL, 0};
 
     map = node_new(KO_YNODE_MAP, pc->file, (int)start->start_mark.line + 1,
                    (int)start->start_mark.column + 1);
@@ -627,7 +708,7 @@ static int parse_map(pctx *pc, const yaml_event_t *start, const pathlink *where,
         st = scalar_text(pc, &kev, &key);
         if (st)
             goto fail;
-        if (map_find(map, key, &idx)) {
+        if (ki_find(&ki, map, key, &idx)) {
             sb_init(&sb, pbuf, sizeof pbuf);
             path_format(&link, &sb);
             st = PERR_AT(pc, kev.start_mark,
@@ -654,8 +735,11 @@ static int parse_map(pctx *pc, const yaml_event_t *start, const pathlink *where,
             goto fail;
         key = NULL;
         child = NULL;
+        if ((st = ki_added(&ki, map)))
+            goto fail;
     }
     yaml_event_delete(&kev);
+    free(ki.slot);
     *out = map;
     return KO_OK;
 
@@ -664,6 +748,7 @@ fail:
         yaml_event_delete(&kev);
     if (have_v)
         yaml_event_delete(&vev);
+    free(ki.slot);
     free(key);
     node_free(child);
     node_free(map);
@@ -832,17 +917,20 @@ static char *resolve_base(const char *from, const char *base)
 static int merge_map(ko_ynode *dst, ko_ynode *src)
 {
     size_t i, j;
-    int st;
+    int st = KO_OK;
+    keyindex ki = {NULL, 0};
 
+    if (dst->n >= KI_MIN_KEYS && (st = ki_rebuild(&ki, dst)))
+        return st;
     for (i = 0; i < src->n; i++) {
         ko_ynode *s = src->items[i];
-        if (map_find(dst, src->keys[i], &j)) {
+        if (ki_find(&ki, dst, src->keys[i], &j)) {
             ko_ynode *d = dst->items[j];
             dst->key_lines[j] = src->key_lines[i];
             if (d->kind == KO_YNODE_MAP && s->kind == KO_YNODE_MAP) {
                 st = merge_map(d, s);
                 if (st)
-                    return st;
+                    break;
             } else {
                 dst->items[j] = s;
                 src->items[i] = NULL;
@@ -851,11 +939,16 @@ static int merge_map(ko_ynode *dst, ko_ynode *src)
         } else {
             st = map_append(dst, src->keys[i], src->key_lines[i], s);
             if (st)
-                return st;
+                break;
             src->keys[i] = NULL;
             src->items[i] = NULL;
+            if ((st = ki_added(&ki, dst)))
+                break;
         }
     }
+    free(ki.slot);
+    if (st)
+        return st;
     /* The merged mapping is attributed to the file that was named last,
      * the one the user is editing. */
     dst->file = src->file;
