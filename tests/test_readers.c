@@ -8,7 +8,9 @@
  *   - a problem or table file that is /dev/zero never returned (or ate
  *     memory), a FIFO blocked for ever, and no file had a size cap;
  *   - the duplicate-key check of a mapping was quadratic (80,000 keys: 17
- *     s, 58 s at the top level with a base file).
+ *     s, 58 s at the top level with a base file);
+ *   - JSON strings copied bytes >= 0x80 as they were, so run.json and
+ *     `evaluate --json` were not UTF-8 (nor JSON) for a non-UTF-8 path.
  * Device and FIFO cases run in a child process with a memory limit and an
  * alarm, so that a regression fails the test instead of the machine.
  */
@@ -25,6 +27,7 @@
 
 #include "support/cli_run.h"
 
+#include "io/json.h"
 #include "io/ydoc.h"
 #include "kneeopt/problem.h"
 #include "kneeopt/status.h"
@@ -303,6 +306,122 @@ static void many_keys_duplicate_found_and_merged(void **state)
     ko_ydoc_destroy(doc);
 }
 
+/* An independent check that s[0..n) is UTF-8: decode each sequence to its
+ * code point and require the shortest form, no surrogates, <= U+10FFFF. */
+static int valid_utf8(const unsigned char *s, size_t n)
+{
+    size_t i = 0;
+    while (i < n) {
+        unsigned c = s[i], k, cp;
+        if (c < 0x80) {
+            i++;
+            continue;
+        }
+        if ((c & 0xE0) == 0xC0)
+            k = 1, cp = c & 0x1F;
+        else if ((c & 0xF0) == 0xE0)
+            k = 2, cp = c & 0x0F;
+        else if ((c & 0xF8) == 0xF0)
+            k = 3, cp = c & 0x07;
+        else
+            return 0;
+        for (unsigned j = 1; j <= k; j++) {
+            if (i + j >= n || (s[i + j] & 0xC0) != 0x80)
+                return 0;
+            cp = cp << 6 | (s[i + j] & 0x3F);
+        }
+        unsigned minv = k == 1 ? 0x80 : k == 2 ? 0x800 : 0x10000;
+        if (cp < minv || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF))
+            return 0;
+        i += k + 1;
+    }
+    return 1;
+}
+
+static char *json_of(const char *s)
+{
+    FILE *f = tmpfile();
+    ko_json_str(f, s);
+    char *t = slurp_stream(f);
+    fclose(f);
+    return t;
+}
+
+static void json_strings_are_utf8_whatever_the_bytes(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *in, *out;
+    } cases[] = {
+        {"plain", "\"plain\""},
+        {"q\"b\\", "\"q\\\"b\\\\\""},
+        {"a\xff"
+         "b",
+         "\"a\\ufffdb\""},                             /* not UTF-8 */
+        {"caf\xc3\xa9", "\"caf\xc3\xa9\""},            /* U+00E9 kept */
+        {"\xf0\x9f\x98\x80", "\"\xf0\x9f\x98\x80\""},  /* U+1F600 kept */
+        {"\xc0\xaf", "\"\\ufffd\\ufffd\""},            /* overlong '/' */
+        {"\xed\xa0\x80", "\"\\ufffd\\ufffd\\ufffd\""}, /* a surrogate */
+        {"\xf4\x90\x80\x80", "\"\\ufffd\\ufffd\\ufffd\\ufffd\""}, /* > 10FFFF */
+        {"end\xe2\x82", "\"end\\ufffd\\ufffd\""}, /* cut short */
+        {"\x80x", "\"\\ufffdx\""},                /* stray tail */
+        {"\x01\n\t\x7f", "\"\\u0001\\n\\t\\u007f\""},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        char *t = json_of(cases[i].in);
+        assert_string_equal(t, cases[i].out);
+        assert_true(valid_utf8((const unsigned char *)t, strlen(t)));
+        free(t);
+    }
+    /* every byte value, in every position of a short window */
+    unsigned char buf[4] = {0};
+    for (unsigned a = 1; a < 256; a++)
+        for (unsigned b = 0; b < 256; b += 3) {
+            buf[0] = (unsigned char)a;
+            buf[1] = (unsigned char)b;
+            buf[2] = b ? 0xA9 : 0;
+            char *t = json_of((const char *)buf);
+            if (!valid_utf8((const unsigned char *)t, strlen(t)))
+                fail_msg("bytes %02x %02x: '%s' is not UTF-8", a, b, t);
+            for (const char *c = t; *c; c++)
+                assert_false((unsigned char)*c < 0x20); /* no raw control */
+            free(t);
+        }
+}
+
+/* A problem file whose name is not UTF-8: `evaluate --json` and the
+ * run.json of a search are UTF-8 all the same. */
+static void json_outputs_are_utf8_for_a_latin1_path(void **state)
+{
+    (void)state;
+    char path[512], dir[512], rj[600];
+    snprintf(path, sizeof path, "%s/d\xe9sign\xff.yaml", tmpdir);
+    char *t = slurp_file(KO_SOURCE_DIR "/problems/hinge_design.yaml");
+    /* the base file is named relative to the copy's directory */
+    char *e = edit_line(t, "base: hinged_thesis.yaml",
+                        "base: " KO_SOURCE_DIR "/problems/hinged_thesis.yaml",
+                        &(int){0});
+    write_file(path, e);
+    cli_result r = cli_run("evaluate", path, "--json", NULL);
+    assert_int_equal(r.status, 0);
+    assert_true(valid_utf8((const unsigned char *)r.out, strlen(r.out)));
+    assert_non_null(strstr(r.out, "d\\ufffdsign\\ufffd.yaml"));
+    cli_free(&r);
+    snprintf(dir, sizeof dir, "%s/run", tmpdir);
+    r = cli_run("optimize", path, "-o", dir, "--budget", "4", "-q",
+                "--no-curves", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    snprintf(rj, sizeof rj, "%s/run.json", dir);
+    char *j = slurp_file(rj);
+    assert_non_null(j);
+    assert_true(valid_utf8((const unsigned char *)j, strlen(j)));
+    assert_non_null(strstr(j, "d\\ufffdsign\\ufffd.yaml"));
+    free(j);
+    free(e);
+    free(t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -313,6 +432,8 @@ int main(void)
         cmocka_unit_test(fifo_problem_and_table_are_refused_without_blocking),
         cmocka_unit_test(oversized_files_are_refused_with_the_cap),
         cmocka_unit_test(many_keys_duplicate_found_and_merged),
+        cmocka_unit_test(json_strings_are_utf8_whatever_the_bytes),
+        cmocka_unit_test(json_outputs_are_utf8_for_a_latin1_path),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
