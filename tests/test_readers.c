@@ -9,6 +9,8 @@
  *     memory), a FIFO blocked for ever, and no file had a size cap;
  *   - the duplicate-key check of a mapping was quadratic (80,000 keys: 17
  *     s, 58 s at the top level with a base file);
+ *   - a study reserved the frames of all its cases up front, with no cap
+ *     (100 cases x 900,001 frames: 26 GB);
  *   - JSON strings copied bytes >= 0x80 as they were, so run.json and
  *     `evaluate --json` were not UTF-8 (nor JSON) for a non-UTF-8 path.
  * Device and FIFO cases run in a child process with a memory limit and an
@@ -31,6 +33,7 @@
 #include "io/ydoc.h"
 #include "kneeopt/problem.h"
 #include "kneeopt/status.h"
+#include "kneeopt/study.h"
 
 #define NATURAL KO_SOURCE_DIR "/problems/natural_yz.yaml"
 #define TABLE KO_SOURCE_DIR "/problems/data/tf_contact_default.csv"
@@ -158,12 +161,19 @@ static void table_with_a_nul_byte_is_refused_at_its_line(void **state)
     cli_free(&r);
 }
 
-/* Runs `kneeopt sweep PROBLEM [--set SET]` in a child with 1 GB of address
- * space and 30 s; returns its exit status, or 1000 + the signal that
- * ended it, and its standard error in errbuf. */
-static int guarded_sweep(const char *problem, const char *set, char *errbuf,
-                         size_t len)
+/* Runs `kneeopt ARGS...` (NULL-terminated) in a child with 1 GB of address
+ * space and 30 s; returns its exit status, or 1000 + the signal that ended
+ * it, and its standard error in errbuf. */
+static int guarded_run(char *errbuf, size_t len, const char *arg0, ...)
 {
+    const char *argv[16] = {"kneeopt"};
+    int argc = 1;
+    va_list ap;
+    va_start(ap, arg0);
+    for (const char *a = arg0; a && argc < 15; a = va_arg(ap, const char *))
+        argv[argc++] = a;
+    va_end(ap);
+    argv[argc] = NULL;
     char efile[512];
     snprintf(efile, sizeof efile, "%s/guarded.err", tmpdir);
     fflush(NULL);
@@ -174,8 +184,6 @@ static int guarded_sweep(const char *problem, const char *set, char *errbuf,
         setrlimit(RLIMIT_AS, &rl);
         alarm(30);
         FILE *o = fopen("/dev/null", "w"), *e = fopen(efile, "w");
-        const char *argv[] = {"kneeopt", "sweep", problem, "--set", set, NULL};
-        int argc = set ? 5 : 3;
         int rc = ko_cli_main(argc, (char *const *)argv, o, e);
         fclose(e);
         _exit(rc);
@@ -186,6 +194,14 @@ static int guarded_sweep(const char *problem, const char *set, char *errbuf,
     snprintf(errbuf, len, "%s", t ? t : "");
     free(t);
     return WIFEXITED(ws) ? WEXITSTATUS(ws) : 1000 + WTERMSIG(ws);
+}
+
+static int guarded_sweep(const char *problem, const char *set, char *errbuf,
+                         size_t len)
+{
+    if (set)
+        return guarded_run(errbuf, len, "sweep", problem, "--set", set, NULL);
+    return guarded_run(errbuf, len, "sweep", problem, NULL);
 }
 
 static void device_problem_and_table_are_refused_at_once(void **state)
@@ -304,6 +320,41 @@ static void many_keys_duplicate_found_and_merged(void **state)
     assert_string_equal(ko_ynode_get(root, "k199998")->value, "-199998");
     assert_string_equal(root->keys[nkeys], "k100000"); /* appended in order */
     ko_ydoc_destroy(doc);
+}
+
+/* A study whose frames would not fit is refused before anything is
+ * reserved, at the line of study.vary (it reserved 26 GB for 100 cases of
+ * 900,001 frames, and under a 1 GB limit failed as "out of memory"). */
+static void oversized_study_is_refused_before_reserving(void **state)
+{
+    (void)state;
+    char err[2048], dir[512];
+    snprintf(dir, sizeof dir, "%s/study", tmpdir);
+    /* 110 cases x 90,001 frames: about 3 GB */
+    int rc = guarded_run(err, sizeof err, "study",
+                         KO_SOURCE_DIR "/problems/thesis_os.yaml", "--set",
+                         "flexion.step=0.001", "-o", dir, NULL);
+    if (rc != 2)
+        fail_msg("study: %d: %s", rc, err);
+    assert_contains(err, "/problems/thesis_os.yaml:21: study.vary: 110 "
+                         "cases x 90001 frames would keep");
+    assert_contains(err, "may take at most 2 GiB");
+    ko_problem *p = NULL;
+    const char *set = "flexion.step=0.001";
+    assert_int_equal(ko_problem_load(KO_SOURCE_DIR "/problems/thesis_os.yaml",
+                                     &set, 1, &p, err, sizeof err),
+                     KO_OK);
+    assert_true(ko_study_bytes(p) > KO_STUDY_MAX_BYTES);
+    ko_study_result *r = (ko_study_result *)&r;
+    assert_int_equal(ko_study_run(p, 1, NULL, NULL, &r), KO_ERR_RANGE);
+    assert_null(r);
+    ko_problem_destroy(p);
+    /* and the shipped study is far below the cap */
+    assert_int_equal(ko_problem_load(KO_SOURCE_DIR "/problems/thesis_os.yaml",
+                                     NULL, 0, &p, err, sizeof err),
+                     KO_OK);
+    assert_true(ko_study_bytes(p) < KO_STUDY_MAX_BYTES / 100);
+    ko_problem_destroy(p);
 }
 
 /* An independent check that s[0..n) is UTF-8: decode each sequence to its
@@ -432,6 +483,7 @@ int main(void)
         cmocka_unit_test(fifo_problem_and_table_are_refused_without_blocking),
         cmocka_unit_test(oversized_files_are_refused_with_the_cap),
         cmocka_unit_test(many_keys_duplicate_found_and_merged),
+        cmocka_unit_test(oversized_study_is_refused_before_reserving),
         cmocka_unit_test(json_strings_are_utf8_whatever_the_bytes),
         cmocka_unit_test(json_outputs_are_utf8_for_a_latin1_path),
     };

@@ -45,6 +45,7 @@ typedef struct ko_study_def {
     size_t nangles;                          /* study.summary_angles */
     double angles[KO_STUDY_MAX_ANGLES];      /* flexion angles (deg) */
     size_t angle_frame[KO_STUDY_MAX_ANGLES]; /* their frame indices */
+    char where[256]; /* "FILE:LINE" of study.vary, for messages */
 } ko_study_def;
 
 typedef struct ko_problem {

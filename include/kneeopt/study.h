@@ -53,11 +53,23 @@ typedef struct ko_study_result {
  * inside a critical section; keep it short). */
 typedef void (*ko_progress_fn)(void *ctx, size_t done, size_t total);
 
+/* Most memory a study's result may take: it keeps every frame of every
+ * case (case_NNN.csv and curves.svg are written from them), about 300
+ * bytes a frame, so 2 GiB is some 7 million frames, e.g. 16,000 cases of
+ * the thesis's 451-frame sweep. */
+#define KO_STUDY_MAX_BYTES ((size_t)2 << 30)
+
+/* Bytes the result of p's study would take (cases and their frames),
+ * SIZE_MAX if that overflows; 0 without a study. */
+size_t ko_study_bytes(const ko_problem *p);
+
 /*
  * Runs the problem's study (p->study.naxes >= 1).
  *   nthreads: OpenMP threads, 0 = the OpenMP default.
  * Returns KO_OK (cases may have failed frames or not run: see each case's
- * status and stats), KO_ERR_ARG if the problem has no study, KO_ERR_NOMEM.
+ * status and stats), KO_ERR_ARG if the problem has no study, KO_ERR_RANGE
+ * if its result would take more than KO_STUDY_MAX_BYTES (nothing is
+ * allocated then: see ko_study_bytes), KO_ERR_NOMEM.
  */
 int ko_study_run(const ko_problem *p, int nthreads, ko_progress_fn progress,
                  void *ctx, ko_study_result **out);

@@ -79,6 +79,22 @@ int ko_cmd_study(int argc, char *const *argv, FILE *out, FILE *err)
         rc = KO_EXIT_USAGE;
         goto done;
     }
+    /* A study keeps every frame of every case: say what it would take
+     * rather than reserve it. */
+    if (ko_study_bytes(p) > KO_STUDY_MAX_BYTES) {
+        size_t ncases = 1;
+        for (int k = 0; k < p->study.naxes; k++)
+            ncases *= p->study.axes[k].n;
+        fprintf(err,
+                "kneeopt: error: %s: study.vary: %zu cases x %zu frames "
+                "would keep %.1f GB in memory; a study keeps every frame of "
+                "every case and may take at most %zu GiB; use fewer values, "
+                "a larger flexion.step, or several studies\n",
+                p->study.where, ncases, p->nframes,
+                1e-9 * (double)ko_study_bytes(p), KO_STUDY_MAX_BYTES >> 30);
+        rc = KO_EXIT_USAGE;
+        goto done;
+    }
     /* Fail on an unwritable directory before the work, not after. */
     st = ko_mkdir_p(dir, msg, sizeof msg);
     if (st != KO_OK) {

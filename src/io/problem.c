@@ -525,6 +525,11 @@ static int read_study(loader *L, ko_problem *p)
         return ko_ld_fail_missing(L, "study.vary",
                                   "a list of one or two "
                                   "{key, values | offsets}");
+    if (vary->line > 0)
+        snprintf(p->study.where, sizeof p->study.where, "%s:%d", vary->file,
+                 ko_ld_key_line_of(L, "study.vary", vary));
+    else
+        snprintf(p->study.where, sizeof p->study.where, "%s", vary->file);
     if (vary->kind != KO_YNODE_SEQ || vary->n < 1 ||
         vary->n > KO_STUDY_MAX_KEYS)
         return ko_ld_fail_at(L, vary, "study.vary", KO_ERR_INPUT,

@@ -4,6 +4,7 @@
 #include "solve/frame_columns.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -96,6 +97,23 @@ static void run_case(const ko_problem *p, ko_study_case *c, void *params)
     ko_model_destroy(m);
 }
 
+size_t ko_study_bytes(const ko_problem *p)
+{
+    if (!p || p->study.naxes < 1)
+        return 0;
+    size_t n = 1;
+    for (int a = 0; a < p->study.naxes; a++) {
+        size_t k = p->study.axes[a].n;
+        if (k && n > SIZE_MAX / k)
+            return SIZE_MAX;
+        n *= k;
+    }
+    if (p->nframes > (SIZE_MAX - sizeof(ko_study_case)) / sizeof(ko_frame))
+        return SIZE_MAX;
+    size_t per = sizeof(ko_study_case) + p->nframes * sizeof(ko_frame);
+    return n > SIZE_MAX / per ? SIZE_MAX : n * per;
+}
+
 int ko_study_run(const ko_problem *p, int nthreads, ko_progress_fn progress,
                  void *ctx, ko_study_result **out)
 {
@@ -104,6 +122,10 @@ int ko_study_run(const ko_problem *p, int nthreads, ko_progress_fn progress,
         return KO_ERR_ARG;
     const ko_study_def *s = &p->study;
     *out = NULL;
+    /* Every frame is kept for the outputs: refuse before reserving what
+     * no machine has (100 cases x 900,001 frames asked for 26 GB). */
+    if (ko_study_bytes(p) > KO_STUDY_MAX_BYTES)
+        return KO_ERR_RANGE;
 
     size_t n0 = s->axes[0].n, n1 = s->naxes > 1 ? s->axes[1].n : 1;
     r = calloc(1, sizeof *r);
