@@ -11,6 +11,8 @@
  *     s, 58 s at the top level with a base file);
  *   - a study reserved the frames of all its cases up front, with no cap
  *     (100 cases x 900,001 frames: 26 GB);
+ *   - `help problem` built its rows in fixed 512-byte buffers, which cut
+ *     the longest;
  *   - JSON strings copied bytes >= 0x80 as they were, so run.json and
  *     `evaluate --json` were not UTF-8 (nor JSON) for a non-UTF-8 path.
  * Device and FIFO cases run in a child process with a memory limit and an
@@ -31,6 +33,7 @@
 
 #include "io/json.h"
 #include "io/ydoc.h"
+#include "kneeopt/model.h"
 #include "kneeopt/problem.h"
 #include "kneeopt/status.h"
 #include "kneeopt/study.h"
@@ -357,6 +360,43 @@ static void oversized_study_is_refused_before_reserving(void **state)
     ko_problem_destroy(p);
 }
 
+/* Every row of `kneeopt help problem` is whole: each parameter's meaning
+ * appears complete on its key's line, which ends the table row (the rows
+ * were built in 512-byte buffers, and the longest was cut). */
+static void help_problem_rows_are_whole(void **state)
+{
+    (void)state;
+    cli_result r = cli_run("help", "problem", NULL);
+    assert_int_equal(r.status, 0);
+    size_t checked = 0;
+    for (const ko_model_class *const *c = ko_model_classes(); *c; c++) {
+        char sect[128];
+        snprintf(sect, sizeof sect, "\n## Model `%s`", (*c)->name);
+        const char *from = strstr(r.out, sect); /* keys repeat per model */
+        assert_non_null(from);
+        for (size_t k = 0; k < (*c)->nparams; k++) {
+            const ko_param_desc *d = &(*c)->params[k];
+            char head[300];
+            snprintf(head, sizeof head, "\n| `%s` |", d->path);
+            const char *line = strstr(from, head);
+            assert_non_null(line);
+            line++;
+            size_t n = strcspn(line, "\n");
+            char *one = malloc(n + 1);
+            memcpy(one, line, n);
+            one[n] = '\0';
+            assert_contains(one, d->doc);
+            assert_true(n > 2 && !strcmp(one + n - 2, " |"));
+            if (d->kind == KO_PARAM_TABLE)
+                assert_contains(one, "strictly increasing, the second from");
+            free(one);
+            checked++;
+        }
+    }
+    assert_true(checked > 20);
+    cli_free(&r);
+}
+
 /* An independent check that s[0..n) is UTF-8: decode each sequence to its
  * code point and require the shortest form, no surrogates, <= U+10FFFF. */
 static int valid_utf8(const unsigned char *s, size_t n)
@@ -484,6 +524,7 @@ int main(void)
         cmocka_unit_test(oversized_files_are_refused_with_the_cap),
         cmocka_unit_test(many_keys_duplicate_found_and_merged),
         cmocka_unit_test(oversized_study_is_refused_before_reserving),
+        cmocka_unit_test(help_problem_rows_are_whole),
         cmocka_unit_test(json_strings_are_utf8_whatever_the_bytes),
         cmocka_unit_test(json_outputs_are_utf8_for_a_latin1_path),
     };

@@ -5,13 +5,26 @@
 
 #include <math.h>
 #include <stdio.h>
-#include <string.h>
+
+/* Starts a row; its meaning follows, written by the caller straight to
+ * the stream (no buffer to outgrow), then end_row. */
+static void begin_row(FILE *out, const char *key, const char *unit,
+                      const char *req)
+{
+    fprintf(out, "| `%s` | %s | %s | ", key, *unit ? unit : "-", req);
+}
+
+static void end_row(FILE *out)
+{
+    fputs(" |\n", out);
+}
 
 static void row(FILE *out, const char *key, const char *unit, const char *req,
                 const char *doc)
 {
-    fprintf(out, "| `%s` | %s | %s | %s |\n", key, *unit ? unit : "-", req,
-            doc);
+    begin_row(out, key, unit, req);
+    fputs(doc, out);
+    end_row(out);
 }
 
 void ko_problem_reference(FILE *out)
@@ -44,16 +57,13 @@ void ko_problem_reference(FILE *out)
         "another problem file (path relative to this one) whose keys this "
         "file extends and overrides; mappings merge key by key");
     {
-        char names[256] = "";
         const ko_model_class *const *mc = ko_model_classes();
-        for (size_t i = 0; mc[i]; i++) {
-            char one[64];
-            snprintf(one, sizeof one, "%s`%s`", i ? " or " : "", mc[i]->name);
-            strncat(names, one, sizeof names - strlen(names) - 1);
-        }
-        char doc[320];
-        snprintf(doc, sizeof doc, "the model: %s (sections below)", names);
-        row(out, "model", "", "yes", doc);
+        begin_row(out, "model", "", "yes");
+        fputs("the model: ", out);
+        for (size_t i = 0; mc[i]; i++)
+            fprintf(out, "%s`%s`", i ? " or " : "", mc[i]->name);
+        fputs(" (sections below)", out);
+        end_row(out);
     }
     row(out, "name", "", "no",
         "a short name for outputs (default: the file "
@@ -179,7 +189,7 @@ void ko_problem_reference(FILE *out)
         "objectives must then be defined (every frame converges) and not "
         "0; the hypervolume is reported for two objectives only");
 
-        row(out, "design.optimizer.algorithm", "", "no",
+    row(out, "design.optimizer.algorithm", "", "no",
         "the search method `kneeopt optimize` uses when --algorithm is not "
         "given: grid, lhs, sobol, nlopt:NAME or ipopt (docs/optimizers.md)");
     row(out, "design.optimizer.options.KEY", "", "no",
@@ -211,20 +221,18 @@ void ko_problem_reference(FILE *out)
                      "|---|---|---|---|\n");
         for (size_t k = 0; k < m->nparams; k++) {
             const ko_param_desc *d = &m->params[k];
-            char doc[2048]; /* the longest doc and its tail fit */
+            begin_row(out, d->path, d->unit, "yes");
+            fputs(d->doc, out);
             if (d->kind == KO_PARAM_POINTS)
-                snprintf(doc, sizeof doc, "%s; at least %zu points", d->doc,
-                         d->min_count);
+                fprintf(out, "; at least %zu points", d->min_count);
             else if (d->kind == KO_PARAM_TABLE)
-                snprintf(doc, sizeof doc,
-                         "%s; a CSV file (path relative to "
-                         "the problem file) with columns `%s`, at least %zu "
-                         "rows, the first column strictly increasing, the "
-                         "second from %g to %g",
-                         d->doc, d->columns, d->min_count, d->min, d->max);
-            else
-                snprintf(doc, sizeof doc, "%s", d->doc);
-            row(out, d->path, d->unit, "yes", doc);
+                fprintf(out,
+                        "; a CSV file (path relative to "
+                        "the problem file) with columns `%s`, at least %zu "
+                        "rows, the first column strictly increasing, the "
+                        "second from %g to %g",
+                        d->columns, d->min_count, d->min, d->max);
+            end_row(out);
         }
     }
 }
