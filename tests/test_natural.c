@@ -658,10 +658,11 @@ static void bad_natural_keys_name_the_key_and_line(void **state)
 
     p = problem_with("typo.yaml", DEFAULT_TABLE, "    centre: {x: 0.25",
                      "    center: {x: 0.25, y: 0.79}", &line);
-    /* a misspelt key: the real one is missing, reported at its parent
-     * mapping, `  groove:`, three lines above the edit */
-    snprintf(where, sizeof where, "%s:%d:", p, line - 3);
-    expect_error(p, NULL, where, "femur.groove.centre.x", "missing key");
+    /* a misspelt key is named, at its line, with the key it stands for
+     * (it was reported as the real one missing) */
+    snprintf(where, sizeof where, "%s:%d: femur.groove.center: unknown key",
+             p, line);
+    expect_error(p, NULL, where, "did you mean `femur.groove.centre`?", NULL);
 
     p = problem_with("slope.yaml", DEFAULT_TABLE, "  slope: 8",
                      "  slope: steep", &line);

@@ -18,7 +18,20 @@ typedef struct loader {
     const char *file; /* top-level file, for errors without a node */
     char *err;
     size_t errlen;
+    const ko_problem *prob; /* being read: its class once `model` is */
 } loader;
+
+/* Is path (indices as [0], [12]) a key a problem of class cls may have, or
+ * a mapping or list on the way to one?  cls NULL: the keys every problem
+ * may have; p (may be NULL) gives the objectives' names. */
+int ko_ld_key_known(const ko_problem *p, const ko_model_class *cls,
+                    const char *path);
+
+/* The nearest known key to an unknown path, by edit distance of its last
+ * step among the keys of the same parent: writes "`hinge.x`" (or "`a` or
+ * `b`" for a tie) to out and returns 1, or returns 0 if none is close. */
+int ko_ld_key_nearest(const ko_problem *p, const ko_model_class *cls,
+                      const char *path, char *out, size_t len);
 
 const char *ko_ld_kind_name(const ko_ynode *n);
 int ko_ld_fail_at(loader *L, const ko_ynode *n, const char *key, int status,

@@ -67,9 +67,81 @@ static int ko_ld_key_line_of(loader *L, const char *path, const ko_ynode *n)
     return n->line;
 }
 
-/* Error for a missing key: points at the nearest existing parent. */
+/* A required key that is missing may be there misspelt: below the deepest
+ * node of `key` that exists, an unread key that is no known key itself
+ * and is close to the missing step.  Reports it as unknown, with the key
+ * it stands for, and returns 1; else 0. */
+static int misspelt(loader *L, const char *key)
+{
+    const ko_model_class *cls = L->prob ? L->prob->cls : NULL;
+    char pre[KO_KEY_MAX * 2];
+    const ko_ynode *a = L->root;
+    size_t alen = 0, klen = strlen(key);
+    if (klen >= sizeof pre)
+        return 0;
+    /* the deepest existing prefix, ending before a '.' */
+    for (size_t q = 0; q <= klen; q++) {
+        if (key[q] != '.' && key[q] != '\0')
+            continue;
+        memcpy(pre, key, q);
+        pre[q] = '\0';
+        const ko_ynode *n = ko_ynode_get(L->root, pre);
+        if (!n)
+            break;
+        a = n;
+        alen = q;
+    }
+    if (a->kind != KO_YNODE_MAP)
+        return 0;
+    const char *step = key + (alen ? alen + 1 : 0);
+    size_t sl = strcspn(step, ".["), best = (size_t)-1, bi = 0;
+    for (size_t i = 0; i < a->n; i++) {
+        if (a->items[i]->used)
+            continue;
+        char full[KO_KEY_MAX * 2];
+        snprintf(full, sizeof full, "%.*s%s%s", (int)alen, key, alen ? "." : "",
+                 a->keys[i]);
+        if (ko_ld_key_known(L->prob, cls, full))
+            continue; /* a key of its own, not read yet */
+        /* is the missing step the nearest known key to this one? */
+        char near[2 * KO_KEY_MAX + 16], want[KO_KEY_MAX * 2 + 4];
+        snprintf(want, sizeof want, "`%.*s`", (int)(step - key + sl), key);
+        if (!ko_ld_key_nearest(L->prob, cls, full, near, sizeof near) ||
+            !strstr(near, want))
+            continue;
+        /* several may stand for it: the closest in length */
+        size_t d = strlen(a->keys[i]) > sl ? strlen(a->keys[i]) - sl
+                                           : sl - strlen(a->keys[i]);
+        if (d < best) {
+            best = d;
+            bi = i;
+        }
+    }
+    if (best == (size_t)-1)
+        return 0;
+    char full[KO_KEY_MAX * 2];
+    snprintf(full, sizeof full, "%.*s%s%s", (int)alen, key, alen ? "." : "",
+             a->keys[bi]);
+    const ko_ynode *n = a->items[bi];
+    int line = a->key_lines[bi] > 0 ? a->key_lines[bi] : n->line;
+    char at[KO_PATH_MAX + 16];
+    if (line > 0)
+        snprintf(at, sizeof at, "%s:%d", n->file, line);
+    else
+        snprintf(at, sizeof at, "%s", n->file);
+    snprintf(L->err, L->errlen,
+             "%s: %s: unknown key%s%s%s; did you mean `%.*s`?", at, full,
+             cls ? " for a " : "", cls ? cls->name : "", cls ? " problem" : "",
+             (int)(step - key + sl), key);
+    return 1;
+}
+
+/* Error for a missing key: points at the nearest existing parent, unless
+ * the key is there misspelt. */
 int ko_ld_fail_missing(loader *L, const char *key, const char *what)
 {
+    if (misspelt(L, key))
+        return KO_ERR_INPUT;
     char parent[KO_KEY_MAX * 2];
     snprintf(parent, sizeof parent, "%s", key);
     const ko_ynode *n = NULL;
@@ -763,6 +835,7 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
         st = KO_ERR_NOMEM;
         goto fail;
     }
+    L.prob = p;
     p->path = malloc(strlen(path) + 1);
     if (!p->path) {
         st = KO_ERR_NOMEM;
@@ -919,16 +992,18 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
         const ko_ynode *n;
         int kl = 0;
         if (ko_ydoc_first_unused(L.doc, kp, sizeof kp, &n, &kl)) {
+            char hint[2 * KO_KEY_MAX + 64] = "see `kneeopt help problem` "
+                                             "for the keys";
+            char near[2 * KO_KEY_MAX + 16];
+            if (ko_ld_key_nearest(p, p->cls, kp, near, sizeof near))
+                snprintf(hint, sizeof hint, "did you mean %s?", near);
             if (kl > 0)
                 snprintf(err, errlen,
-                         "%s:%d: %s: unknown key for a %s "
-                         "problem; see `kneeopt help problem` for the keys",
-                         n->file, kl, kp, p->cls->name);
+                         "%s:%d: %s: unknown key for a %s problem; %s", n->file,
+                         kl, kp, p->cls->name, hint);
             else
-                snprintf(err, errlen,
-                         "%s %s: unknown key for a %s problem; "
-                         "see `kneeopt help problem` for the keys",
-                         n->file, kp, p->cls->name);
+                snprintf(err, errlen, "%s %s: unknown key for a %s problem; %s",
+                         n->file, kp, p->cls->name, hint);
             st = KO_ERR_INPUT;
             goto fail;
         }

@@ -1,10 +1,14 @@
 /* reference.c - the problem-file reference, generated from the same
  * tables the loader reads, so that it cannot drift from the code.
- * docs/problem-file.md is this text; a test compares the two. */
+ * docs/problem-file.md is this text; a test compares the two.  The same
+ * tables say which keys exist, for the loader's "did you mean" hints. */
 #include "kneeopt/problem.h"
+#include "kneeopt/design.h"
+#include "io/loader.h"
 
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 /* Starts a row; its meaning follows, written by the caller straight to
  * the stream (no buffer to outgrow), then end_row. */
@@ -27,6 +31,163 @@ static void row(FILE *out, const char *key, const char *unit, const char *req,
     end_row(out);
 }
 
+/* A documented key: the rows of the reference, and the keys the loader
+ * knows besides the model's own (ko_ld_key_known, ko_ld_key_nearest).
+ * [i] stands for any sequence index, NAME for an unknown's name (of an
+ * objective under design.reference_point), KEY for any key. */
+typedef struct key_row {
+    const char *key, *unit, *req, *doc;
+} key_row;
+
+static const key_row common_rows[] = {
+    {"base", "", "no",
+     "another problem file (path relative to this one) whose keys this "
+     "file extends and overrides; mappings merge key by key"},
+    {"model", "", "yes", NULL}, /* the models' names, printed */
+    {"name", "", "no",
+     "a short name for outputs (default: the file "
+     "name)"},
+    {"description", "", "no", "free text"},
+    {"quadriceps.force", "N", "yes",
+     "quadriceps force Fq, 1e-30 to 1e12; forces scale linearly with "
+     "it, and every frame is solved at the model's reference load "
+     "(hinged 1000 N, natural 250 N) and scaled, so moment arms, "
+     "positions and angles do not depend on it"},
+    {"flexion.start", "deg", "yes", "first flexion angle (-90..180)"},
+    {"flexion.stop", "deg", "yes",
+     "last flexion angle (>= start); angles are start + i*step <= stop"},
+    {"flexion.step", "deg", "yes", "flexion increment (> 0)"},
+    {"solver.weights.NAME", "", "no",
+     "weight of the residual of unknown NAME's equation (> 0); default: "
+     "the model's (for `hinged` the thesis's sensitivity-study weights)"},
+    {"solver.initial_guess.NAME", "unit of NAME", "no",
+     "initial guess of unknown NAME for the first frame"},
+    {"solver.tolerance", "", "no",
+     "a frame converges when max |weight_i * residual_i| <= tolerance "
+     "(default 1e-9)"},
+    {"solver.max_iterations", "", "no",
+     "Newton iterations per frame (default 40)"},
+    {"solver.assembly_iterations", "", "no",
+     "Levenberg-Marquardt iterations for the first frame (default 1000; "
+     "a design candidate, which starts from the nominal design's first "
+     "frame, gets at most 200)"},
+    {"solver.max_halvings", "", "no",
+     "flexion-step halvings before a frame is declared failed (default "
+     "10)"},
+};
+
+static const key_row study_rows[] = {
+    {"study.name", "", "no", "name of the study"},
+    {"study.vary", "", "yes",
+     "a list of one or two axes; with two, every combination is run"},
+    {"study.vary[i].key", "", "yes",
+     "the scalar key varied: any model key below, a spline coordinate "
+     "such as `femur.points[3][0]`, or `quadriceps.force`"},
+    {"study.vary[i].values", "unit of key", "one of",
+     "absolute values: a list `[a, b, ...]`, or `{start, stop, step}`, or "
+     "`{start, stop, count}` (evenly spaced, like linspace)"},
+    {"study.vary[i].offsets", "unit of key", "one of",
+     "offsets added to the file's value of the key, in the same forms"},
+    {"study.summary_angles", "deg", "no",
+     "flexion angles (each one of the sweep's) at which summary.csv "
+     "gives Fr, ma_eff and ma_eff_thesis; a two-key study also draws "
+     "heat maps of ma_eff over its grid at these angles (each axis's "
+     "values must then be in increasing or decreasing order)"},
+};
+
+static const key_row design_rows[] = {
+    {"design.variables", "", "yes",
+     "a list of 1 to 32 `{key, lower, upper}`; `lower < upper`; the "
+     "problem's own value is the nominal design"},
+    {"design.variables[i].key", "", "yes",
+     "a scalar key path (`hinge.x`, `femur.points[3][0]`, "
+     "`quadriceps.force`) or `shape.NAME`"},
+    {"design.variables[i].lower", "unit of key", "yes",
+     "lower bound: a value the key may take (e.g. > 0 for a length)"},
+    {"design.variables[i].upper", "unit of key", "yes",
+     "upper bound: likewise"},
+    {"design.shape_modes", "", "no",
+     "a list of named shape modes, each driven by a variable "
+     "`shape.NAME`"},
+    {"design.shape_modes[i].name", "", "yes", "the mode's name"},
+    {"design.shape_modes[i].surface", "", "yes",
+     "the surface it shapes: a points key of the model "
+     "(`femur.points`, `patella.points`)"},
+    {"design.shape_modes[i].points", "", "yes",
+     "indices (from 0) of the control points it moves"},
+    {"design.shape_modes[i].weights", "", "no",
+     "one weight per point (default 1)"},
+    {"design.objectives", "", "yes", "a list of 1 to 4 objectives"},
+    {"design.objectives[i].quantity", "", "yes",
+     "a frame quantity: an unknown (`Fr`, `Fpl`, `alpha`, ...) or an "
+     "output (`ma_eff`, `ma_pl`, ...)"},
+    {"design.objectives[i].aggregate", "", "yes",
+     "`mean`, `max` or `min` over the frames, or `at` one angle"},
+    {"design.objectives[i].angle", "deg", "with at",
+     "the flexion angle of `at` (one of the sweep's)"},
+    {"design.objectives[i].sense", "", "yes", "`maximize` or `minimize`"},
+    {"design.objectives[i].per_fq", "", "no",
+     "`true` divides the value by the quadriceps force"},
+    {"design.objectives[i].name", "", "no",
+     "column name (default QUANTITY_AGGREGATE)"},
+    {"design.constraints.contact_margin", "", "no",
+     "spline-parameter distance each contact point must keep from the "
+     "ends of its surface, over all frames (default 0)"},
+    {"design.constraints.patellar_angle.min", "deg", "no",
+     "lowest patellar angle alpha allowed (with .max)"},
+    {"design.constraints.patellar_angle.max", "deg", "no",
+     "highest patellar angle alpha allowed"},
+    {"design.constraints.curvature_sign", "", "no",
+     "`true` (default): a shaped surface may not have more curvature "
+     "sign changes than the nominal one"},
+    {"design.constraints.branch_jump", "", "no",
+     "`infeasible` (default): a design whose equilibrium branch folds "
+     "within the flexion range (the patella would jump to another "
+     "branch, a clunk) is infeasible, reason branch_jump; `allowed`: "
+     "the sweep jumps to the other branch and goes on"},
+    {"design.reference_point.NAME", "unit of objective NAME", "no",
+     "hypervolume reference for each objective (the worst value that "
+     "still counts); default: 10 % worse than the nominal design, whose "
+     "objectives must then be defined (every frame converges) and not "
+     "0; the hypervolume is reported for two objectives only"},
+    {"design.optimizer.algorithm", "", "no",
+     "the search method `kneeopt optimize` uses when --algorithm is not "
+     "given: grid, lhs, sobol, nlopt:NAME or ipopt (docs/optimizers.md)"},
+    {"design.optimizer.options.KEY", "", "no",
+     "an optimizer option, as --opt KEY=VALUE (which overrides it): "
+     "subproblems, per_round, maxeval, gradient, scalarization, window, "
+     "pad, min_gap, xtol_rel, ftol_rel, fd_step, population, max_iter, "
+     "tol, warm_start"},
+};
+
+/* Keys the loader reads that the reference describes inside another row
+ * (the mapping forms of study values and offsets). */
+static const char *const hidden_keys[] = {
+    "study.vary[i].values.start",  "study.vary[i].values.stop",
+    "study.vary[i].values.step",   "study.vary[i].values.count",
+    "study.vary[i].offsets.start", "study.vary[i].offsets.stop",
+    "study.vary[i].offsets.step",  "study.vary[i].offsets.count",
+};
+
+#define NROWS(t) (sizeof(t) / sizeof((t)[0]))
+
+static void rows(FILE *out, const key_row *t, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        if (t[i].doc) {
+            row(out, t[i].key, t[i].unit, t[i].req, t[i].doc);
+            continue;
+        }
+        const ko_model_class *const *mc = ko_model_classes();
+        begin_row(out, t[i].key, t[i].unit, t[i].req);
+        fputs("the model: ", out);
+        for (size_t k = 0; mc[k]; k++)
+            fprintf(out, "%s`%s`", k ? " or " : "", mc[k]->name);
+        fputs(" (sections below)", out);
+        end_row(out);
+    }
+}
+
 void ko_problem_reference(FILE *out)
 {
     fprintf(
@@ -36,7 +197,9 @@ void ko_problem_reference(FILE *out)
         "A problem file is YAML (comments with `#`).  Units: cm, degrees, N.\n"
         "Every key below is checked: a missing required key, an unknown key,\n"
         "a value that is not a finite number, or a value out of range is an\n"
-        "error that names the file, the line and the key.  Any scalar can be\n"
+        "error that names the file, the line and the key; a misspelt key is\n"
+        "named with the nearest valid one (``hinge.xx: unknown key ...; did\n"
+        "you mean `hinge.x`?``).  Any scalar can be\n"
         "overridden from the command line with `--set KEY=VALUE`, e.g.\n"
         "`--set hinge.x=2.69853` or `--set femur.points[3][0]=-2.9`.\n"
         "\n"
@@ -53,69 +216,13 @@ void ko_problem_reference(FILE *out)
         "| key | unit | required | meaning |\n"
         "|---|---|---|---|\n",
         KO_MAX_PROBLEM_FILE_BYTES >> 20, KO_MAX_TABLE_FILE_BYTES >> 20);
-    row(out, "base", "", "no",
-        "another problem file (path relative to this one) whose keys this "
-        "file extends and overrides; mappings merge key by key");
-    {
-        const ko_model_class *const *mc = ko_model_classes();
-        begin_row(out, "model", "", "yes");
-        fputs("the model: ", out);
-        for (size_t i = 0; mc[i]; i++)
-            fprintf(out, "%s`%s`", i ? " or " : "", mc[i]->name);
-        fputs(" (sections below)", out);
-        end_row(out);
-    }
-    row(out, "name", "", "no",
-        "a short name for outputs (default: the file "
-        "name)");
-    row(out, "description", "", "no", "free text");
-    row(out, "quadriceps.force", "N", "yes",
-        "quadriceps force Fq, 1e-30 to 1e12; forces scale linearly with "
-        "it, and every frame is solved at the model's reference load "
-        "(hinged 1000 N, natural 250 N) and scaled, so moment arms, "
-        "positions and angles do not depend on it");
-    row(out, "flexion.start", "deg", "yes", "first flexion angle (-90..180)");
-    row(out, "flexion.stop", "deg", "yes",
-        "last flexion angle (>= start); angles are start + i*step <= stop");
-    row(out, "flexion.step", "deg", "yes", "flexion increment (> 0)");
-    row(out, "solver.weights.NAME", "", "no",
-        "weight of the residual of unknown NAME's equation (> 0); default: "
-        "the model's (for `hinged` the thesis's sensitivity-study weights)");
-    row(out, "solver.initial_guess.NAME", "unit of NAME", "no",
-        "initial guess of unknown NAME for the first frame");
-    row(out, "solver.tolerance", "", "no",
-        "a frame converges when max |weight_i * residual_i| <= tolerance "
-        "(default 1e-9)");
-    row(out, "solver.max_iterations", "", "no",
-        "Newton iterations per frame (default 40)");
-    row(out, "solver.assembly_iterations", "", "no",
-        "Levenberg-Marquardt iterations for the first frame (default 1000; "
-        "a design candidate, which starts from the nominal design's first "
-        "frame, gets at most 200)");
-    row(out, "solver.max_halvings", "", "no",
-        "flexion-step halvings before a frame is declared failed (default "
-        "10)");
+    rows(out, common_rows, NROWS(common_rows));
     fprintf(out, "\n"
                  "## Study keys (`kneeopt study`)\n"
                  "\n"
                  "| key | unit | required | meaning |\n"
                  "|---|---|---|---|\n");
-    row(out, "study.name", "", "no", "name of the study");
-    row(out, "study.vary", "", "yes",
-        "a list of one or two axes; with two, every combination is run");
-    row(out, "study.vary[i].key", "", "yes",
-        "the scalar key varied: any model key below, a spline coordinate "
-        "such as `femur.points[3][0]`, or `quadriceps.force`");
-    row(out, "study.vary[i].values", "unit of key", "one of",
-        "absolute values: a list `[a, b, ...]`, or `{start, stop, step}`, or "
-        "`{start, stop, count}` (evenly spaced, like linspace)");
-    row(out, "study.vary[i].offsets", "unit of key", "one of",
-        "offsets added to the file's value of the key, in the same forms");
-    row(out, "study.summary_angles", "deg", "no",
-        "flexion angles (each one of the sweep's) at which summary.csv "
-        "gives Fr, ma_eff and ma_eff_thesis; a two-key study also draws "
-        "heat maps of ma_eff over its grid at these angles (each axis's "
-        "values must then be in increasing or decreasing order)");
+    rows(out, study_rows, NROWS(study_rows));
 
     fprintf(
         out,
@@ -133,70 +240,7 @@ void ko_problem_reference(FILE *out)
         "\n"
         "| key | unit | required | meaning |\n"
         "|---|---|---|---|\n");
-    row(out, "design.variables", "", "yes",
-        "a list of 1 to 32 `{key, lower, upper}`; `lower < upper`; the "
-        "problem's own value is the nominal design");
-    row(out, "design.variables[i].key", "", "yes",
-        "a scalar key path (`hinge.x`, `femur.points[3][0]`, "
-        "`quadriceps.force`) or `shape.NAME`");
-    row(out, "design.variables[i].lower", "unit of key", "yes",
-        "lower bound: a value the key may take (e.g. > 0 for a length)");
-    row(out, "design.variables[i].upper", "unit of key", "yes",
-        "upper bound: likewise");
-    row(out, "design.shape_modes", "", "no",
-        "a list of named shape modes, each driven by a variable "
-        "`shape.NAME`");
-    row(out, "design.shape_modes[i].name", "", "yes", "the mode's name");
-    row(out, "design.shape_modes[i].surface", "", "yes",
-        "the surface it shapes: a points key of the model "
-        "(`femur.points`, `patella.points`)");
-    row(out, "design.shape_modes[i].points", "", "yes",
-        "indices (from 0) of the control points it moves");
-    row(out, "design.shape_modes[i].weights", "", "no",
-        "one weight per point (default 1)");
-    row(out, "design.objectives", "", "yes", "a list of 1 to 4 objectives");
-    row(out, "design.objectives[i].quantity", "", "yes",
-        "a frame quantity: an unknown (`Fr`, `Fpl`, `alpha`, ...) or an "
-        "output (`ma_eff`, `ma_pl`, ...)");
-    row(out, "design.objectives[i].aggregate", "", "yes",
-        "`mean`, `max` or `min` over the frames, or `at` one angle");
-    row(out, "design.objectives[i].angle", "deg", "with at",
-        "the flexion angle of `at` (one of the sweep's)");
-    row(out, "design.objectives[i].sense", "", "yes",
-        "`maximize` or `minimize`");
-    row(out, "design.objectives[i].per_fq", "", "no",
-        "`true` divides the value by the quadriceps force");
-    row(out, "design.objectives[i].name", "", "no",
-        "column name (default QUANTITY_AGGREGATE)");
-    row(out, "design.constraints.contact_margin", "", "no",
-        "spline-parameter distance each contact point must keep from the "
-        "ends of its surface, over all frames (default 0)");
-    row(out, "design.constraints.patellar_angle.min", "deg", "no",
-        "lowest patellar angle alpha allowed (with .max)");
-    row(out, "design.constraints.patellar_angle.max", "deg", "no",
-        "highest patellar angle alpha allowed");
-    row(out, "design.constraints.curvature_sign", "", "no",
-        "`true` (default): a shaped surface may not have more curvature "
-        "sign changes than the nominal one");
-    row(out, "design.constraints.branch_jump", "", "no",
-        "`infeasible` (default): a design whose equilibrium branch folds "
-        "within the flexion range (the patella would jump to another "
-        "branch, a clunk) is infeasible, reason branch_jump; `allowed`: "
-        "the sweep jumps to the other branch and goes on");
-    row(out, "design.reference_point.NAME", "unit of objective NAME", "no",
-        "hypervolume reference for each objective (the worst value that "
-        "still counts); default: 10 % worse than the nominal design, whose "
-        "objectives must then be defined (every frame converges) and not "
-        "0; the hypervolume is reported for two objectives only");
-
-    row(out, "design.optimizer.algorithm", "", "no",
-        "the search method `kneeopt optimize` uses when --algorithm is not "
-        "given: grid, lhs, sobol, nlopt:NAME or ipopt (docs/optimizers.md)");
-    row(out, "design.optimizer.options.KEY", "", "no",
-        "an optimizer option, as --opt KEY=VALUE (which overrides it): "
-        "subproblems, per_round, maxeval, gradient, scalarization, window, "
-        "pad, min_gap, xtol_rel, ftol_rel, fd_step, population, max_iter, "
-        "tol, warm_start");
+    rows(out, design_rows, NROWS(design_rows));
 
     const ko_model_class *const *c = ko_model_classes();
     for (size_t i = 0; c[i]; i++) {
@@ -235,4 +279,185 @@ void ko_problem_reference(FILE *out)
             end_row(out);
         }
     }
+}
+
+/* ------------------------------------------------------------ key lookup */
+
+/* "design.objectives[0].name" -> "design.objectives[i].name". */
+static void normalize(const char *path, char *out, size_t len)
+{
+    size_t o = 0;
+    for (const char *s = path; *s && o + 4 < len; s++) {
+        if (*s == '[' && s[1] >= '0' && s[1] <= '9') {
+            const char *e = s + 1;
+            while (*e >= '0' && *e <= '9')
+                e++;
+            if (*e == ']') {
+                memcpy(out + o, "[i]", 3);
+                o += 3;
+                s = e;
+                continue;
+            }
+        }
+        out[o++] = *s;
+    }
+    out[o] = '\0';
+}
+
+typedef int (*key_fn)(const char *key, void *ctx);
+
+/* Calls fn on every key a problem of class cls may have (cls NULL: the
+ * common, study and design keys), the NAMEs of unknowns and objectives
+ * written out; stops when fn returns nonzero and returns that. */
+static int each_key(const ko_problem *p, const ko_model_class *cls, key_fn fn,
+                    void *ctx)
+{
+    const key_row *t[3] = {common_rows, study_rows, design_rows};
+    size_t n[3] = {NROWS(common_rows), NROWS(study_rows), NROWS(design_rows)};
+    char k[KO_KEY_MAX * 2];
+    int r;
+    for (int s = 0; s < 3; s++)
+        for (size_t i = 0; i < n[s]; i++) {
+            const char *key = t[s][i].key;
+            size_t kl = strlen(key);
+            if (kl > 5 && !strcmp(key + kl - 5, ".NAME")) {
+                int solver = !strncmp(key, "solver.", 7);
+                const ko_design_def *d = p ? p->design : NULL;
+                int m = solver ? (cls ? cls->nx : 0) : (d ? d->nobj : 0);
+                for (int j = 0; j < m; j++) {
+                    snprintf(k, sizeof k, "%.*s.%s", (int)(kl - 5), key,
+                             solver ? cls->x_names[j] : d->obj[j].name);
+                    if ((r = fn(k, ctx)))
+                        return r;
+                }
+            } else if ((r = fn(key, ctx))) {
+                return r;
+            }
+        }
+    for (size_t i = 0; i < NROWS(hidden_keys); i++)
+        if ((r = fn(hidden_keys[i], ctx)))
+            return r;
+    for (size_t i = 0; cls && i < cls->nparams; i++)
+        if ((r = fn(cls->params[i].path, ctx)))
+            return r;
+    return 0;
+}
+
+/* Is the normalized path `ctx` this key, a mapping or list on its way, or
+ * a key of its KEY mapping? */
+static int is_known(const char *key, void *ctx)
+{
+    const char *path = ctx;
+    size_t pl = strlen(path), kl = strlen(key);
+    if (!strncmp(key, path, pl) &&
+        (key[pl] == '\0' || key[pl] == '.' || key[pl] == '['))
+        return 1;
+    return kl > 4 && !strcmp(key + kl - 4, ".KEY") &&
+           !strncmp(path, key, kl - 3) && !strchr(path + kl - 3, '.');
+}
+
+int ko_ld_key_known(const ko_problem *p, const ko_model_class *cls,
+                    const char *path)
+{
+    char norm[KO_KEY_MAX * 2];
+    normalize(path, norm, sizeof norm);
+    return each_key(p, cls, is_known, norm);
+}
+
+/* Edit distance with adjacent transpositions (the optimal string
+ * alignment distance; Damerau 1964): "lenght" is 1 from "length". */
+static size_t edit_distance(const char *a, size_t la, const char *b, size_t lb)
+{
+    size_t d[3][65];
+    if (la > 64 || lb > 64)
+        return (size_t)-1;
+    for (size_t j = 0; j <= lb; j++)
+        d[0][j] = j;
+    for (size_t i = 1; i <= la; i++) {
+        size_t *cur = d[i % 3], *prev = d[(i - 1) % 3], *pp = d[(i + 1) % 3];
+        cur[0] = i;
+        for (size_t j = 1; j <= lb; j++) {
+            size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
+            size_t v = prev[j - 1] + cost;
+            if (prev[j] + 1 < v)
+                v = prev[j] + 1;
+            if (cur[j - 1] + 1 < v)
+                v = cur[j - 1] + 1;
+            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] &&
+                a[i - 2] == b[j - 1] && pp[j - 2] + 1 < v)
+                v = pp[j - 2] + 1;
+            cur[j] = v;
+        }
+    }
+    return d[la % 3][lb];
+}
+
+/* Within reach: a third of the longer name, at most 3 edits, and never
+ * the whole of it ("z" is no misspelling of "x"). */
+static int close_enough(size_t d, size_t la, size_t lb)
+{
+    size_t m = la > lb ? la : lb;
+    size_t lim = m <= 4 ? 1 : m <= 8 ? 2 : 3;
+    return d <= lim && d < m;
+}
+
+typedef struct nearest_ctx {
+    const char *parent; /* normalized, "" at the top level */
+    const char *name;   /* the name that is not known */
+    size_t best;
+    char found[2][KO_KEY_MAX]; /* the best names, two when tied */
+    int nfound;
+} nearest_ctx;
+
+/* Offers each step of key whose parent is c->parent. */
+static int offer(const char *key, void *ctx)
+{
+    nearest_ctx *c = ctx;
+    size_t plen = strlen(c->parent);
+    if (plen && (strncmp(key, c->parent, plen) || key[plen] != '.'))
+        return 0;
+    const char *step = key + (plen ? plen + 1 : 0);
+    size_t sl = strcspn(step, ".[");
+    if (sl == 0 || sl >= KO_KEY_MAX || (sl == 3 && !strncmp(step, "KEY", 3)))
+        return 0;
+    size_t nl = strlen(c->name), d = edit_distance(c->name, nl, step, sl);
+    if (!close_enough(d, nl, sl) || d > c->best)
+        return 0;
+    for (int i = 0; i < c->nfound; i++)
+        if (strlen(c->found[i]) == sl && !strncmp(c->found[i], step, sl))
+            return 0; /* one name, several keys below it */
+    if (d < c->best) {
+        c->best = d;
+        c->nfound = 0;
+    }
+    if (c->nfound < 2) {
+        memcpy(c->found[c->nfound], step, sl);
+        c->found[c->nfound++][sl] = '\0';
+    }
+    return 0;
+}
+
+int ko_ld_key_nearest(const ko_problem *p, const ko_model_class *cls,
+                      const char *path, char *out, size_t len)
+{
+    char norm[KO_KEY_MAX * 2];
+    normalize(path, norm, sizeof norm);
+    char *dot = strrchr(norm, '.');
+    const char *odot = strrchr(path, '.');
+    nearest_ctx c = {"", norm, (size_t)-1, {"", ""}, 0};
+    if (dot) {
+        *dot = '\0';
+        c.parent = norm;
+        c.name = dot + 1;
+    }
+    each_key(p, cls, offer, &c);
+    if (c.nfound == 0)
+        return 0;
+    int pl = odot ? (int)(odot - path) + 1 : 0;
+    if (c.nfound == 1)
+        snprintf(out, len, "`%.*s%s`", pl, path, c.found[0]);
+    else
+        snprintf(out, len, "`%.*s%s` or `%.*s%s`", pl, path, c.found[0], pl,
+                 path, c.found[1]);
+    return 1;
 }

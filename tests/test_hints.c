@@ -1,0 +1,169 @@
+/*
+ * test_hints.c - regressions of issue 9, item 7 (the loader and
+ * command-line parts): the small things a newcomer hit.  What broke:
+ *   - a misspelt required key (`hinge.xx`) was reported as the real one
+ *     missing ("hinge.x: missing key"), and a misspelt optional key as
+ *     unknown with no hint of the right one;
+ * Each bad file is a shipped problem with one line edited, so the
+ * expected line is where the edit was made.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include "support/cli_run.h"
+
+#include "kneeopt/problem.h"
+#include "kneeopt/status.h"
+
+#define THESIS KO_SOURCE_DIR "/problems/hinged_thesis.yaml"
+#define DESIGN KO_SOURCE_DIR "/problems/hinge_design.yaml"
+
+static char tmpdir[256];
+
+static int setup(void **state)
+{
+    (void)state;
+    make_tmpdir(tmpdir, sizeof tmpdir);
+    return tmpdir[0] ? 0 : -1;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    return remove_tmpdir(tmpdir);
+}
+
+#define assert_contains(hay, needle)                                           \
+    do {                                                                       \
+        if (!strstr((hay), (needle)))                                          \
+            fail_msg("\"%s\" does not contain \"%s\"", (hay), (needle));       \
+    } while (0)
+
+/* The shipped file `from` with one line edited, written into tmpdir; a
+ * design problem's `base:` is made absolute. */
+static const char *edited(const char *from, const char *name, const char *match,
+                          const char *repl, int *line)
+{
+    static char path[512];
+    char *t = slurp_file(from), *t2 = NULL;
+    int bl = 0;
+    assert_non_null(t);
+    if (strstr(t, "\nbase: hinged_thesis.yaml")) {
+        t2 = edit_line(t, "base: hinged_thesis.yaml", "base: " THESIS, &bl);
+        free(t);
+        t = t2;
+    }
+    char *e = edit_line(t, match, repl, line);
+    assert_int_not_equal(*line, 0);
+    snprintf(path, sizeof path, "%s/%s", tmpdir, name);
+    write_file(path, e);
+    free(e);
+    free(t);
+    return path;
+}
+
+/* `CMD path [extra]` must exit 2 with "path:line: " + text. */
+static void expect(const char *cmd, const char *path, const char *extra,
+                   int line, const char *text)
+{
+    cli_result r = extra ? cli_run(cmd, path, "--set", extra, NULL)
+                         : cli_run(cmd, path, NULL);
+    char want[1200];
+    if (line > 0)
+        snprintf(want, sizeof want, "%s:%d: %s", path, line, text);
+    else
+        snprintf(want, sizeof want, "%s", text);
+    if (r.status != 2 || !strstr(r.err, want))
+        fail_msg("expected exit 2 and '%s', got %d: %s", want, r.status, r.err);
+    assert_null(strstr(r.err, "missing key"));
+    cli_free(&r);
+}
+
+static void misspelt_required_key_is_named_with_the_real_one(void **state)
+{
+    (void)state;
+    int line;
+    const char *p =
+        edited(THESIS, "xx.yaml", "  x: 3.44853", "  xx: 3.44853", &line);
+    expect("sweep", p, NULL, line,
+           "hinge.xx: unknown key for a hinged problem; did you mean "
+           "`hinge.x`?");
+    /* two letters swapped */
+    p = edited(THESIS, "lenght.yaml", "  length: 6.93214", "  lenght: 6.93214",
+               &line);
+    expect("sweep", p, NULL, line,
+           "ligament.lenght: unknown key for a hinged problem; did you mean "
+           "`ligament.length`?");
+    /* a whole mapping misspelt, in a design problem */
+    p = edited(DESIGN, "flexon.yaml", "flexion: {start",
+               "flexon: {start: 0, "
+               "stop: 90, step: 0.2}",
+               &line);
+    expect("evaluate", p, NULL, line,
+           "flexon: unknown key for a hinged problem; did you mean "
+           "`flexion`?");
+    /* inside a list item */
+    p = edited(DESIGN, "sence.yaml",
+               "    - {name: ma_eff_mean, quantity: ma_eff",
+               "    - {name: ma_eff_mean, quantity: ma_eff, aggregate: mean, "
+               "sence: maximize}",
+               &line);
+    expect("evaluate", p, NULL, line,
+           "design.objectives[0].sence: unknown key for a hinged problem; "
+           "did you mean `design.objectives[0].sense`?");
+}
+
+static void misspelt_optional_key_gets_the_nearest(void **state)
+{
+    (void)state;
+    int line;
+    const char *p = edited(THESIS, "tol.yaml", "  tolerance: 1e-9",
+                           "  tolerence: 1e-9", &line);
+    expect("sweep", p, NULL, line,
+           "solver.tolerence: unknown key for a hinged problem; did you "
+           "mean `solver.tolerance`?");
+    /* an unknown's name, from the model's table */
+    expect("sweep", THESIS, "solver.weights.Frr=2", 0,
+           "--set solver.weights.Frr: unknown key for a hinged problem; did "
+           "you mean `solver.weights.Fr`?");
+    /* and on the command line */
+    expect("sweep", THESIS, "hinge.xx=3", 0,
+           "--set hinge.xx: unknown key for a hinged problem; did you mean "
+           "`hinge.x`?");
+}
+
+static void far_or_valid_keys_are_not_taken_for_typos(void **state)
+{
+    (void)state;
+    int line;
+    /* nothing near: the general hint */
+    const char *p =
+        edited(THESIS, "zz.yaml", "  y: 5.99815", "+  zebra: 1.0", &line);
+    expect("sweep", p, NULL, line,
+           "hinge.zebra: unknown key for a hinged problem; see `kneeopt "
+           "help problem` for the keys");
+    /* a one-letter key is no misspelling of another one-letter key */
+    expect("sweep", THESIS, "hinge.z=1", 0,
+           "--set hinge.z: unknown key for a hinged problem; see");
+    /* hinge.x missing while hinge.y (one edit away, not read yet) is
+     * there: hinge.y is a key of its own, so hinge.x is missing */
+    p = edited(THESIS, "nox.yaml", "  x: 3.44853", NULL, &line);
+    cli_result r = cli_run("sweep", p, NULL);
+    assert_int_equal(r.status, 2);
+    assert_contains(r.err, "hinge.x: missing key");
+    assert_null(strstr(r.err, "did you mean"));
+    cli_free(&r);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(misspelt_required_key_is_named_with_the_real_one),
+        cmocka_unit_test(misspelt_optional_key_gets_the_nearest),
+        cmocka_unit_test(far_or_valid_keys_are_not_taken_for_typos),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
