@@ -4,6 +4,9 @@
  *   - a misspelt required key (`hinge.xx`) was reported as the real one
  *     missing ("hinge.x: missing key"), and a misspelt optional key as
  *     unknown with no hint of the right one;
+ *   - the problem's fingerprint hashed the file's bytes, so a comment
+ *     added to the problem file (or 1000 spelt 1e3, or the file copied
+ *     elsewhere) made `optimize --resume` refuse the same problem;
  * Each bad file is a shipped problem with one line edited, so the
  * expected line is where the edit was made.
  */
@@ -158,12 +161,100 @@ static void far_or_valid_keys_are_not_taken_for_typos(void **state)
     cli_free(&r);
 }
 
+/* hinge_design.yaml written another way: comments added, a flow mapping
+ * in block style, 90 spelt 9e1, the base named by another path, the
+ * objectives' keys in another order. */
+static const char *respelt(const char *name)
+{
+    static char path[512];
+    char *t = slurp_file(DESIGN), *a, *b, *c, *d;
+    int l;
+    a = edit_line(t, "base: hinged_thesis.yaml",
+                  "# a comment\nbase:   " KO_SOURCE_DIR
+                  "/problems/../problems/hinged_thesis.yaml   # moved",
+                  &l);
+    b = edit_line(a, "flexion: {start: 0, stop: 90, step: 0.2}",
+                  "flexion:\n  step: 0.2\n  start: 0.0\n  stop: 9e1", &l);
+    c = edit_line(b, "    - {name: ma_eff_mean, quantity: ma_eff",
+                  "    - {quantity: ma_eff, sense: maximize, aggregate: "
+                  "mean, name: ma_eff_mean}   # same objective",
+                  &l);
+    d = edit_line(c, "design:", "\n\ndesign:      # reindented comment", &l);
+    assert_int_not_equal(l, 0);
+    snprintf(path, sizeof path, "%s/%s", tmpdir, name);
+    write_file(path, d);
+    free(t);
+    free(a);
+    free(b);
+    free(c);
+    free(d);
+    return path;
+}
+
+static unsigned long long hash_of(const char *path, const char *set)
+{
+    char err[1024];
+    ko_problem *p = NULL;
+    int st = ko_problem_load(path, set ? &set : NULL, set ? 1 : 0, &p, err,
+                             sizeof err);
+    if (st != KO_OK)
+        fail_msg("%s: %s", path, err);
+    unsigned long long h = p->hash;
+    assert_true(h == ko_problem_fingerprint(p));
+    ko_problem_destroy(p);
+    return h;
+}
+
+static void fingerprint_is_what_the_file_means(void **state)
+{
+    (void)state;
+    unsigned long long h0 = hash_of(DESIGN, NULL);
+    assert_true(h0 != 0);
+    assert_true(hash_of(respelt("respelt.yaml"), NULL) == h0);
+    /* a --set of the value the file has already */
+    assert_true(hash_of(DESIGN, "ligament.length=6.93214e0") == h0);
+    /* but any value that changes a result changes it */
+    assert_true(hash_of(DESIGN, "ligament.length=6.93215") != h0);
+    assert_true(hash_of(DESIGN, "flexion.step=0.25") != h0);
+    assert_true(hash_of(DESIGN, "design.variables[0].upper=3.96") != h0);
+    assert_true(hash_of(DESIGN, "solver.tolerance=1e-10") != h0);
+    assert_true(hash_of(DESIGN, "femur.points[3][0]=-2.83") != h0);
+    /* labels change nothing */
+    assert_true(hash_of(DESIGN, "name=another") == h0);
+}
+
+/* The end-to-end case: a search, then the problem file respelt, then
+ * --resume continues it (it was refused: "written for another problem"). */
+static void resume_survives_comments_and_formatting(void **state)
+{
+    (void)state;
+    char dir[512];
+    snprintf(dir, sizeof dir, "%s/run", tmpdir);
+    cli_result r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "8", "-q",
+                           "--no-curves", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    r = cli_run("optimize", respelt("resume.yaml"), "-o", dir, "--budget", "8",
+                "-q", "--no-curves", "--resume", NULL);
+    if (r.status != 0)
+        fail_msg("resume: %d: %s", r.status, r.err);
+    cli_free(&r);
+    /* and a changed value is still refused */
+    r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "8", "-q",
+                "--no-curves", "--resume", "--set", "ligament.length=6.9",
+                NULL);
+    assert_int_equal(r.status, 2);
+    cli_free(&r);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(misspelt_required_key_is_named_with_the_real_one),
         cmocka_unit_test(misspelt_optional_key_gets_the_nearest),
         cmocka_unit_test(far_or_valid_keys_are_not_taken_for_typos),
+        cmocka_unit_test(fingerprint_is_what_the_file_means),
+        cmocka_unit_test(resume_survives_comments_and_formatting),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -62,8 +62,8 @@ typedef struct ko_problem {
     ko_solver_opts solver;    /* resolved solver options */
     ko_study_def study;
     struct ko_design_def *design; /* the `design:` section, or NULL */
-    unsigned long long hash;      /* FNV-1a of the files read and the
-                                     --set overrides, for run records */
+    unsigned long long hash;      /* ko_problem_fingerprint, for run
+                                     records and --resume */
 } ko_problem;
 
 /* The loads kneeopt solves (N): every force scales with the quadriceps
@@ -110,6 +110,25 @@ int ko_problem_get_scalar(const ko_problem *p, const void *params, double fq,
 /* Builds the model of a problem's own parameters. */
 int ko_problem_model(const ko_problem *p, ko_model **out, char *err,
                      size_t errlen);
+
+/*
+ * Writes what the problem means as text, one "key: value" line per
+ * resolved value in a fixed order and spelling: the model and each of its
+ * parameters (a table by its rows), quadriceps.force, the flexion angles
+ * (start, step, frames), the solver settings, the study and the design
+ * section.  Numbers are the shortest text that reads back exactly.  Left
+ * out, as they change no result: comments and formatting, which file
+ * (problem or base) gave a value, how it was spelt (1e3 or 1000), table
+ * file names, `name`, `description`, `study.name`, and design.optimizer
+ * (a search fingerprints the algorithm and options it runs with itself).
+ * Returns KO_OK, KO_ERR_ARG, or KO_ERR_IO if writing failed.
+ */
+int ko_problem_write_canonical(FILE *out, const ko_problem *p);
+
+/* FNV-1a (64-bit) of the canonical text: p->hash, which a search's log
+ * records so that --resume continues only the same problem however its
+ * files are written.  0 if out of memory. */
+unsigned long long ko_problem_fingerprint(const ko_problem *p);
 
 /* Writes the problem-file reference (every key, its unit and meaning) as
  * Markdown; the same text is docs/problem-file.md. */

@@ -734,66 +734,6 @@ static int model_error(loader *L, int st, const char *msg)
     return st;
 }
 
-/* FNV-1a, 64-bit: a fingerprint of the problem for run records and for
- * checking that a resumed search continues the same problem. */
-static unsigned long long fnv1a(unsigned long long h, const void *data,
-                                size_t n)
-{
-    const unsigned char *b = data;
-    for (size_t i = 0; i < n; i++) {
-        h ^= b[i];
-        h *= 1099511628211ull;
-    }
-    return h;
-}
-
-static unsigned long long problem_hash(const ko_problem *p,
-                                       const char *const *sets, size_t nsets)
-{
-    unsigned long long h = 14695981039346656037ull;
-    FILE *f = fopen(p->path, "rb"); /* its bytes, not its name */
-    if (f) {
-        char buf[4096];
-        size_t n;
-        while ((n = fread(buf, 1, sizeof buf, f)) > 0)
-            h = fnv1a(h, buf, n);
-        fclose(f);
-    }
-    for (size_t i = 0; i < nsets; i++)
-        h = fnv1a(h, sets[i], strlen(sets[i]) + 1);
-    /* the resolved parameters cover what base files contribute; table
-     * file names are left out (their rows are in), so that the same
-     * problem named by another path hashes the same */
-    void *q = malloc(p->cls->params_size);
-    if (q) {
-        memcpy(q, p->params, p->cls->params_size);
-        for (size_t i = 0; i < p->cls->nparams; i++)
-            if (p->cls->params[i].kind == KO_PARAM_TABLE)
-                memset((char *)q + p->cls->params[i].path_offset, 0,
-                       KO_PATH_MAX);
-        h = fnv1a(h, q, p->cls->params_size);
-        free(q);
-    }
-    h = fnv1a(h, p->theta, p->nframes * sizeof *p->theta);
-    h = fnv1a(h, &p->fq, sizeof p->fq);
-    /* solver settings and the design section, which a base file may
-     * change without touching this one */
-    h = fnv1a(h, p->weights, sizeof p->weights);
-    h = fnv1a(h, p->x0, sizeof p->x0);
-    h = fnv1a(h, &p->solver, sizeof p->solver);
-    if (p->design) {
-        ko_design_def *d = malloc(sizeof *d);
-        if (d) {
-            memcpy(d, p->design, sizeof *d);
-            for (int m = 0; m < d->nmodes; m++)
-                d->modes[m].surface = NULL; /* an address, not content */
-            h = fnv1a(h, d, sizeof *d);
-            free(d);
-        }
-    }
-    return h;
-}
-
 int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
                     ko_problem **out, char *err, size_t errlen)
 {
@@ -1009,7 +949,7 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
         }
     }
 
-    p->hash = problem_hash(p, sets, nsets);
+    p->hash = ko_problem_fingerprint(p);
     ko_model_destroy(m);
     ko_ydoc_destroy(L.doc);
     *out = p;
