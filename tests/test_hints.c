@@ -4,6 +4,10 @@
  *   - a misspelt required key (`hinge.xx`) was reported as the real one
  *     missing ("hinge.x: missing key"), and a misspelt optional key as
  *     unknown with no hint of the right one;
+ *   - `--budget 1e6` was refused with "needs a number of designs >= 1",
+ *     the samplers' size limits were said only after the problem was read
+ *     and a grid ran fewer designs than the budget without a word;
+ *   - `sweep --plot -` and `evaluate --curves -` wrote a file named "-";
  *   - the problem's fingerprint hashed the file's bytes, so a comment
  *     added to the problem file (or 1000 spelt 1e3, or the file copied
  *     elsewhere) made `optimize --resume` refuse the same problem;
@@ -247,12 +251,96 @@ static void resume_survives_comments_and_formatting(void **state)
     cli_free(&r);
 }
 
+static void budget_takes_scientific_forms_and_states_limits(void **state)
+{
+    (void)state;
+    char dir[512];
+    snprintf(dir, sizeof dir, "%s/budget", tmpdir);
+    cli_result r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "1.6e1",
+                           "--no-curves", NULL);
+    if (r.status != 0)
+        fail_msg("--budget 1.6e1: %d: %s", r.status, r.err);
+    assert_contains(r.err, "16 designs evaluated");
+    cli_free(&r);
+    static const char *const bad[] = {"1e6x", "1.5", "-3",    "0x10",
+                                      "0",    "inf", "1e300", ""};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        snprintf(dir, sizeof dir, "%s/bad%zu", tmpdir, i);
+        r = cli_run("optimize", DESIGN, "-o", dir, "--budget", bad[i], NULL);
+        assert_int_equal(r.status, 2);
+        assert_contains(r.err, "expected a whole number of designs >= 1, "
+                               "such as 100000, 1e6 or 2.5e5");
+        assert_contains(r.err, "lhs at most 10000000, sobol at most "
+                               "4294967295, grid at least 2^variables");
+        cli_free(&r);
+    }
+    /* a sampler's limit, before anything is written */
+    snprintf(dir, sizeof dir, "%s/lhs", tmpdir);
+    r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "2e7", "-a", "lhs",
+                NULL);
+    assert_int_equal(r.status, 2);
+    assert_contains(r.err, "--budget 20000000: lhs sampler: budget 20000000 "
+                           "is above the limit of 10000000");
+    assert_int_not_equal(access(dir, F_OK), 0);
+    cli_free(&r);
+    /* and the help says them */
+    r = cli_run("optimize", "--help", NULL);
+    assert_contains(r.out, "also as 1e6 or 2.5e5");
+    assert_contains(r.out, "lhs at most 10000000 (1e7)");
+    cli_free(&r);
+}
+
+static void grid_says_when_it_runs_fewer_designs(void **state)
+{
+    (void)state;
+    char dir[512];
+    snprintf(dir, sizeof dir, "%s/grid", tmpdir);
+    /* 5 variables: 2^5 = 32 <= 40 < 3^5 */
+    cli_result r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "40",
+                           "-a", "grid", "--no-curves", NULL);
+    assert_int_equal(r.status, 0);
+    assert_contains(r.err, "note: a full grid of 5 variables at 2 levels is "
+                           "32 designs, 8 fewer than the budget of 40 (the "
+                           "next, 3 levels, is 243)");
+    assert_contains(r.err, "32 designs evaluated");
+    cli_free(&r);
+    /* an exact grid says nothing */
+    snprintf(dir, sizeof dir, "%s/grid32", tmpdir);
+    r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "32", "-a", "grid",
+                "--no-curves", NULL);
+    assert_int_equal(r.status, 0);
+    assert_null(strstr(r.err, "note:"));
+    cli_free(&r);
+}
+
+static void dash_is_refused_where_it_is_no_stream(void **state)
+{
+    (void)state;
+    char here[512];
+    assert_non_null(getcwd(here, sizeof here));
+    assert_int_equal(chdir(tmpdir), 0);
+    cli_result r = cli_run("sweep", THESIS, "--plot", "-", NULL);
+    assert_int_equal(r.status, 2);
+    assert_contains(r.err, "--plot -: the plot goes to a file");
+    assert_string_equal(r.out, "");
+    cli_free(&r);
+    r = cli_run("evaluate", DESIGN, "--curves", "-", NULL);
+    assert_int_equal(r.status, 2);
+    assert_contains(r.err, "--curves -: the curves go to a file");
+    cli_free(&r);
+    assert_int_not_equal(access("-", F_OK), 0); /* no file named "-" */
+    assert_int_equal(chdir(here), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(misspelt_required_key_is_named_with_the_real_one),
         cmocka_unit_test(misspelt_optional_key_gets_the_nearest),
         cmocka_unit_test(far_or_valid_keys_are_not_taken_for_typos),
+        cmocka_unit_test(budget_takes_scientific_forms_and_states_limits),
+        cmocka_unit_test(grid_says_when_it_runs_fewer_designs),
+        cmocka_unit_test(dash_is_refused_where_it_is_no_stream),
         cmocka_unit_test(fingerprint_is_what_the_file_means),
         cmocka_unit_test(resume_survives_comments_and_formatting),
     };

@@ -66,7 +66,7 @@ static const char usage_sweep[] =
     "                     standard output ('-' is standard output)\n"
     "  --plot SVG         also draw the forces, moment arms and patellar\n"
     "                     angle against flexion into SVG (failed frames are\n"
-    "                     gaps)\n"
+    "                     gaps); a file: '-' is refused\n"
     "  -q, --quiet        no summary line on standard error\n"
     "  -h, --help         this help\n";
 
@@ -89,6 +89,8 @@ static const char usage_evaluate[] =
     "  -o, --output FILE  write to FILE instead of standard output ('-' is\n"
     "                     standard output)\n"
     "  --curves FILE      also write the design's sweep (as `kneeopt sweep`)\n"
+    "                     to FILE ('-' is refused: standard output has the\n"
+    "                     evaluation)\n"
     "  -q, --quiet        no notes (such as a value outside its design\n"
     "                     range) on standard error\n"
     "  -h, --help         this help\n";
@@ -143,7 +145,12 @@ static const char usage_optimize[] =
     "                     continuation, warm-started).  Best front for the\n"
     "                     cost on the shipped problem: nlopt:slsqp\n"
     "  -n, --budget N     designs to evaluate (default 10000 for a sampler;\n"
-    "                     for an optimizer at most this many, default 5000)\n"
+    "                     for an optimizer at most this many, default 5000):\n"
+    "                     a whole number, also as 1e6 or 2.5e5.  Samplers:\n"
+    "                     lhs at most 10000000 (1e7), sobol at most\n"
+    "                     4294967295 (2^32 - 1); grid at least 2^variables,\n"
+    "                     and it runs the largest full grid n^variables <= N\n"
+    "                     (a note says how many fewer)\n"
     "  --opt KEY=VALUE    an optimizer option (repeatable; the last wins):\n"
     "                     subproblems (32), per_round (8, NLopt), maxeval\n"
     "                     (designs a subproblem, 0 = the budget shared out),\n"

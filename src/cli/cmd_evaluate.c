@@ -111,9 +111,14 @@ int ko_cmd_evaluate(int argc, char *const *argv, FILE *out, FILE *err)
         if (h > 0)
             continue;
         if (!strcmp(o, "curves")) {
-            if (!a.value)
+            if (!a.value || !*a.value)
                 return ko_cli_usage_error(err, "evaluate",
                                           "--curves needs a file");
+            if (!strcmp(a.value, "-"))
+                return ko_cli_usage_error(err, "evaluate",
+                                          "--curves -: the curves go to a "
+                                          "file (standard output is the "
+                                          "evaluation's); name a CSV file");
             curves = a.value;
         } else if (!strcmp(o, "json") && !a.value) {
             json = 1;

@@ -7,6 +7,7 @@
 #include "kneeopt/status.h"
 #include "io/clock.h"
 
+#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
@@ -62,6 +63,30 @@ static void on_progress(void *ctx, const ko_search_progress *pr)
     fflush(p->err);
 }
 
+/* A number of designs: digits (100000), or a decimal or scientific form
+ * that is a whole number (1e6, 2.5e5).  Returns 1 with *n set, or 0. */
+static int parse_designs(const char *s, unsigned long long *n)
+{
+    char *end;
+    if (!s || !*s || s[strspn(s, "0123456789")] == '\0') {
+        errno = 0;
+        unsigned long long v = s && *s ? strtoull(s, &end, 10) : 0;
+        if (!s || !*s || errno == ERANGE || v < 1)
+            return 0;
+        *n = v;
+        return 1;
+    }
+    /* no sign, hex, inf or nan: only what a count is written with */
+    if (s[strspn(s, "0123456789.eE+")] != '\0' || !isdigit((unsigned char)*s))
+        return 0;
+    double v = strtod(s, &end);
+    /* 2^53: every whole number up to it is exact in a double */
+    if (*end || !(v >= 1.0) || v > 9007199254740992.0 || v != floor(v))
+        return 0;
+    *n = (unsigned long long)v;
+    return 1;
+}
+
 int ko_cmd_optimize(int argc, char *const *argv, FILE *out, FILE *err)
 {
     ko_args a = {argc, argv, 1, NULL, NULL, 0, ""};
@@ -93,13 +118,15 @@ int ko_cmd_optimize(int argc, char *const *argv, FILE *out, FILE *err)
                     a.value ? a.value : "", ko_search_algorithms());
             so.algorithm = a.value;
         } else if (!strcmp(o, "n") || !strcmp(o, "budget")) {
-            errno = 0;
-            unsigned long long b = a.value ? strtoull(a.value, &end, 10) : 0;
-            if (!a.value || *end || b < 1 || a.value[0] == '-' ||
-                errno == ERANGE)
-                return ko_cli_usage_error(err, "optimize",
-                                          "%s needs a number of designs >= 1",
-                                          a.opt);
+            unsigned long long b = 0;
+            if (!parse_designs(a.value, &b))
+                return ko_cli_usage_error(
+                    err, "optimize",
+                    "%s %s: expected a whole number of designs >= 1, such "
+                    "as 100000, 1e6 or 2.5e5 (a sampler's limits: lhs at "
+                    "most %u, sobol at most %u, grid at least 2^variables)",
+                    a.opt, a.value ? a.value : "", KO_SAMPLER_LHS_MAX_POINTS,
+                    KO_SAMPLER_SOBOL_MAX_POINTS);
             so.budget = b;
             budget_given = 1;
         } else if (!strcmp(o, "j") || !strcmp(o, "threads")) {
@@ -179,6 +206,37 @@ int ko_cmd_optimize(int argc, char *const *argv, FILE *out, FILE *err)
         so.budget = strchr(so.algorithm, ':') || !strcmp(so.algorithm, "ipopt")
                         ? 5000
                         : 10000;
+    /* A sampler's size limits, said before any work (or any file). */
+    ko_sampler_kind kind;
+    if (ko_sampler_parse(so.algorithm, &kind) == KO_OK) {
+        char why[256];
+        if (ko_sampler_check(kind, dd->nvars, so.budget, why, sizeof why) !=
+            KO_OK) {
+            fprintf(err,
+                    "kneeopt: error: --budget %llu: %s\n"
+                    "Try 'kneeopt optimize --help' for more information.\n",
+                    (unsigned long long)so.budget, why);
+            ko_problem_destroy(p);
+            return KO_EXIT_USAGE;
+        }
+        ko_sampler *g = NULL;
+        if (kind == KO_SAMPLER_GRID && !quiet &&
+            ko_sampler_create(kind, dd->nvars, so.budget, 0, &g) == KO_OK) {
+            /* the largest full grid n^d <= budget: say what is left out */
+            uint64_t size = ko_sampler_size(g);
+            double lv = floor(pow((double)size, 1.0 / dd->nvars) + 0.5);
+            if (size < so.budget)
+                fprintf(err,
+                        "kneeopt: note: a full grid of %d variables at %.0f "
+                        "levels is %llu designs, %llu fewer than the budget "
+                        "of %llu (the next, %.0f levels, is %.0f)\n",
+                        dd->nvars, lv, (unsigned long long)size,
+                        (unsigned long long)(so.budget - size),
+                        (unsigned long long)so.budget, lv + 1.0,
+                        pow(lv + 1.0, dd->nvars));
+            ko_sampler_destroy(g);
+        }
+    }
     progress pr = {err, isatty(fileno(err)), 0.0};
     so.dir = dir;
     so.command = cmd;

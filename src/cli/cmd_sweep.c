@@ -29,6 +29,11 @@ int ko_cmd_sweep(int argc, char *const *argv, FILE *out, FILE *err)
                                       a.opt);
         if (!a.value || !*a.value)
             return ko_cli_usage_error(err, "sweep", "--plot needs a file");
+        if (!strcmp(a.value, "-"))
+            return ko_cli_usage_error(err, "sweep",
+                                      "--plot -: the plot goes to a file "
+                                      "(standard output is the CSV's); "
+                                      "name an SVG file");
         plot = a.value;
     }
     int rc = ko_cli_common_check(&c, 0, NULL, err);
@@ -105,8 +110,8 @@ int ko_cmd_sweep(int argc, char *const *argv, FILE *out, FILE *err)
     } else {
         fflush(fp);
     }
-    if (plot && (st = ko_sweep_plot(plot, p->name, p->cls, frames,
-                                    p->nframes, msg, sizeof msg)) != KO_OK) {
+    if (plot && (st = ko_sweep_plot(plot, p->name, p->cls, frames, p->nframes,
+                                    msg, sizeof msg)) != KO_OK) {
         fprintf(err, "kneeopt: error: %s\n", msg);
         goto done;
     }
