@@ -223,6 +223,8 @@ static void fingerprint_is_what_the_file_means(void **state)
     assert_true(hash_of(DESIGN, "design.variables[0].upper=3.96") != h0);
     assert_true(hash_of(DESIGN, "solver.tolerance=1e-10") != h0);
     assert_true(hash_of(DESIGN, "femur.points[3][0]=-2.83") != h0);
+    assert_true(hash_of(DESIGN, "design.constraints.branch_jump=allowed") !=
+                h0);
     /* labels change nothing */
     assert_true(hash_of(DESIGN, "name=another") == h0);
 }

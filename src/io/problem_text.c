@@ -94,6 +94,8 @@ static void design_text(FILE *f, const ko_design_def *d)
         fputs("}\n", f);
     }
     fprintf(f, "design.constraints.curvature_sign: %d\n", d->curvature_check);
+    fprintf(f, "design.constraints.branch_jump: %s\n",
+            d->allow_jumps ? "allowed" : "infeasible");
     if (d->has_ref) {
         fputs("design.reference_point: ", f);
         list(f, d->ref, (size_t)d->nobj);
@@ -146,8 +148,10 @@ int ko_problem_write_canonical(FILE *f, const ko_problem *p)
     num(f, s->xtol);
     fprintf(f,
             "\nsolver.max_iterations: %d\nsolver.assembly_iterations: %d\n"
-            "solver.max_halvings: %d\nsolver.stop_on_failure: %d\n",
-            s->max_iter, s->assembly_iter, s->max_halvings, s->stop_on_failure);
+            "solver.max_halvings: %d\nsolver.stop_on_failure: %d\n"
+            "solver.allow_jumps: %d\n",
+            s->max_iter, s->assembly_iter, s->max_halvings, s->stop_on_failure,
+            s->allow_jumps);
     for (int a = 0; a < p->study.naxes; a++) {
         const ko_study_axis *ax = &p->study.axes[a];
         fprintf(f, "study.vary[%d].key: %s\nstudy.vary[%d].values: ", a,
