@@ -4,7 +4,8 @@
  *   - the CSV table reader read 511-byte pieces, so a comment longer than
  *     510 characters ending in "45,20" became a data row (Fr at 45 deg of
  *     natural_yz 208.6 -> 171.5 N, exit 0), and every line number after a
- *     long line was one too high;
+ *     long line was one too high, and a table path longer than 511 bytes
+ *     was cut (so another file could have been read);
  *   - a problem or table file that is /dev/zero never returned (or ate
  *     memory), a FIFO blocked for ever, and no file had a size cap;
  *   - the duplicate-key check of a mapping was quadratic (80,000 keys: 17
@@ -161,6 +162,26 @@ static void table_with_a_nul_byte_is_refused_at_its_line(void **state)
     assert_int_equal(r.status, 2);
     snprintf(where, sizeof where, "%s:3: contains a NUL byte", path);
     assert_contains(r.err, where);
+    cli_free(&r);
+}
+
+/* A table path longer than the params keep is refused, not cut (a cut
+ * name could open another file). */
+static void overlong_table_path_is_refused_not_cut(void **state)
+{
+    (void)state;
+    char set[2000];
+    snprintf(set, sizeof set, "tibiofemoral_contact.table=%s", TABLE);
+    /* "/./" repeated: the same file, by a name of 1000 bytes or more */
+    char *p = strstr(set, "/problems/");
+    memmove(p + 900, p, strlen(p) + 1);
+    for (int i = 0; i < 900; i += 2)
+        memcpy(p + i, "/.", 2);
+    cli_result r = cli_run("sweep", NATURAL, "--set", set, NULL);
+    assert_int_equal(r.status, 2);
+    assert_contains(r.err, "--set tibiofemoral_contact.table: the table's "
+                           "path is");
+    assert_contains(r.err, "at most 511 are supported");
     cli_free(&r);
 }
 
@@ -519,6 +540,7 @@ int main(void)
         cmocka_unit_test(long_table_comment_stays_a_comment),
         cmocka_unit_test(table_line_numbers_count_long_lines_once),
         cmocka_unit_test(table_with_a_nul_byte_is_refused_at_its_line),
+        cmocka_unit_test(overlong_table_path_is_refused_not_cut),
         cmocka_unit_test(device_problem_and_table_are_refused_at_once),
         cmocka_unit_test(fifo_problem_and_table_are_refused_without_blocking),
         cmocka_unit_test(oversized_files_are_refused_with_the_cap),

@@ -333,11 +333,18 @@ static int table(loader *L, const ko_param_desc *d, void *params)
     char *path = (char *)params + d->path_offset;
     const char *slash = strrchr(n->file, '/');
     int from_set = n->line == 0;
+    int plen;
     if (n->value[0] == '/' || from_set || !slash)
-        snprintf(path, KO_PATH_MAX, "%s", n->value);
+        plen = snprintf(path, KO_PATH_MAX, "%s", n->value);
     else
-        snprintf(path, KO_PATH_MAX, "%.*s/%s", (int)(slash - n->file), n->file,
-                 n->value);
+        plen = snprintf(path, KO_PATH_MAX, "%.*s/%s", (int)(slash - n->file),
+                        n->file, n->value);
+    /* a cut name could open another file */
+    if (plen < 0 || plen >= KO_PATH_MAX)
+        return ko_ld_fail_at(L, n, d->path, KO_ERR_INPUT,
+                             "the table's path is %d bytes; at most %d are "
+                             "supported",
+                             plen, KO_PATH_MAX - 1);
     /* Read whole (capped), so that a line of any length is one line: a
      * long comment is never split into a comment and a data row. */
     char *text = NULL, why[160];
@@ -833,8 +840,8 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
     }
 
     /* Load and flexion range. */
-    if ((st = ko_ld_number(&L, "quadriceps.force", "N", 0.0, 1,
-                           KO_FQ_MAX, NULL, &p->fq)))
+    if ((st = ko_ld_number(&L, "quadriceps.force", "N", 0.0, 1, KO_FQ_MAX, NULL,
+                           &p->fq)))
         goto fail;
     if (p->fq < KO_FQ_MIN) {
         st = ko_ld_fail_at(&L, ko_ynode_get(L.root, "quadriceps.force"),
