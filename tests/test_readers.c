@@ -204,8 +204,11 @@ static int guarded_run(char *errbuf, size_t len, const char *arg0, ...)
     pid_t pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
+#if !defined(__SANITIZE_ADDRESS__)
+        /* (AddressSanitizer reserves terabytes of address space) */
         struct rlimit rl = {1u << 30, 1u << 30};
         setrlimit(RLIMIT_AS, &rl);
+#endif
         alarm(30);
         FILE *o = fopen("/dev/null", "w"), *e = fopen(efile, "w");
         int rc = ko_cli_main(argc, (char *const *)argv, o, e);
