@@ -23,6 +23,11 @@ extern "C" {
 #define KO_STUDY_MAX_KEYS 2
 #define KO_STUDY_MAX_ANGLES 16
 #define KO_KEY_MAX 128
+/* Largest problem file (each base file too) and CSV table read, in bytes:
+ * far above any real one (the shipped problems are a few kB), low enough
+ * that a wrong file name is refused at once instead of read into memory. */
+#define KO_MAX_PROBLEM_FILE_BYTES (16u << 20)
+#define KO_MAX_TABLE_FILE_BYTES (1u << 20)
 
 /* One varied key of a study. */
 typedef struct ko_study_axis {
@@ -40,6 +45,7 @@ typedef struct ko_study_def {
     size_t nangles;                          /* study.summary_angles */
     double angles[KO_STUDY_MAX_ANGLES];      /* flexion angles (deg) */
     size_t angle_frame[KO_STUDY_MAX_ANGLES]; /* their frame indices */
+    char where[256]; /* "FILE:LINE" of study.vary, for messages */
 } ko_study_def;
 
 typedef struct ko_problem {
@@ -56,8 +62,8 @@ typedef struct ko_problem {
     ko_solver_opts solver;    /* resolved solver options */
     ko_study_def study;
     struct ko_design_def *design; /* the `design:` section, or NULL */
-    unsigned long long hash;      /* FNV-1a of the files read and the
-                                     --set overrides, for run records */
+    unsigned long long hash;      /* ko_problem_fingerprint, for run
+                                     records and --resume */
 } ko_problem;
 
 /* The loads kneeopt solves (N): every force scales with the quadriceps
@@ -104,6 +110,25 @@ int ko_problem_get_scalar(const ko_problem *p, const void *params, double fq,
 /* Builds the model of a problem's own parameters. */
 int ko_problem_model(const ko_problem *p, ko_model **out, char *err,
                      size_t errlen);
+
+/*
+ * Writes what the problem means as text, one "key: value" line per
+ * resolved value in a fixed order and spelling: the model and each of its
+ * parameters (a table by its rows), quadriceps.force, the flexion angles
+ * (start, step, frames), the solver settings, the study and the design
+ * section.  Numbers are the shortest text that reads back exactly.  Left
+ * out, as they change no result: comments and formatting, which file
+ * (problem or base) gave a value, how it was spelt (1e3 or 1000), table
+ * file names, `name`, `description`, `study.name`, and design.optimizer
+ * (a search fingerprints the algorithm and options it runs with itself).
+ * Returns KO_OK, KO_ERR_ARG, or KO_ERR_IO if writing failed.
+ */
+int ko_problem_write_canonical(FILE *out, const ko_problem *p);
+
+/* FNV-1a (64-bit) of the canonical text: p->hash, which a search's log
+ * records so that --resume continues only the same problem however its
+ * files are written.  0 if out of memory. */
+unsigned long long ko_problem_fingerprint(const ko_problem *p);
 
 /* Writes the problem-file reference (every key, its unit and meaning) as
  * Markdown; the same text is docs/problem-file.md. */

@@ -12,6 +12,7 @@
 #include "kneeopt/status.h"
 #include "io/ydoc.h"
 #include "io/loader.h"
+#include "io/infile.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -66,9 +67,81 @@ static int ko_ld_key_line_of(loader *L, const char *path, const ko_ynode *n)
     return n->line;
 }
 
-/* Error for a missing key: points at the nearest existing parent. */
+/* A required key that is missing may be there misspelt: below the deepest
+ * node of `key` that exists, an unread key that is no known key itself
+ * and is close to the missing step.  Reports it as unknown, with the key
+ * it stands for, and returns 1; else 0. */
+static int misspelt(loader *L, const char *key)
+{
+    const ko_model_class *cls = L->prob ? L->prob->cls : NULL;
+    char pre[KO_KEY_MAX * 2];
+    const ko_ynode *a = L->root;
+    size_t alen = 0, klen = strlen(key);
+    if (klen >= sizeof pre)
+        return 0;
+    /* the deepest existing prefix, ending before a '.' */
+    for (size_t q = 0; q <= klen; q++) {
+        if (key[q] != '.' && key[q] != '\0')
+            continue;
+        memcpy(pre, key, q);
+        pre[q] = '\0';
+        const ko_ynode *n = ko_ynode_get(L->root, pre);
+        if (!n)
+            break;
+        a = n;
+        alen = q;
+    }
+    if (a->kind != KO_YNODE_MAP)
+        return 0;
+    const char *step = key + (alen ? alen + 1 : 0);
+    size_t sl = strcspn(step, ".["), best = (size_t)-1, bi = 0;
+    for (size_t i = 0; i < a->n; i++) {
+        if (a->items[i]->used)
+            continue;
+        char full[KO_KEY_MAX * 2];
+        snprintf(full, sizeof full, "%.*s%s%s", (int)alen, key, alen ? "." : "",
+                 a->keys[i]);
+        if (ko_ld_key_known(L->prob, cls, full))
+            continue; /* a key of its own, not read yet */
+        /* is the missing step the nearest known key to this one? */
+        char near[2 * KO_KEY_MAX + 16], want[KO_KEY_MAX * 2 + 4];
+        snprintf(want, sizeof want, "`%.*s`", (int)(step - key + sl), key);
+        if (!ko_ld_key_nearest(L->prob, cls, full, near, sizeof near) ||
+            !strstr(near, want))
+            continue;
+        /* several may stand for it: the closest in length */
+        size_t d = strlen(a->keys[i]) > sl ? strlen(a->keys[i]) - sl
+                                           : sl - strlen(a->keys[i]);
+        if (d < best) {
+            best = d;
+            bi = i;
+        }
+    }
+    if (best == (size_t)-1)
+        return 0;
+    char full[KO_KEY_MAX * 2];
+    snprintf(full, sizeof full, "%.*s%s%s", (int)alen, key, alen ? "." : "",
+             a->keys[bi]);
+    const ko_ynode *n = a->items[bi];
+    int line = a->key_lines[bi] > 0 ? a->key_lines[bi] : n->line;
+    char at[KO_PATH_MAX + 16];
+    if (line > 0)
+        snprintf(at, sizeof at, "%s:%d", n->file, line);
+    else
+        snprintf(at, sizeof at, "%s", n->file);
+    snprintf(L->err, L->errlen,
+             "%s: %s: unknown key%s%s%s; did you mean `%.*s`?", at, full,
+             cls ? " for a " : "", cls ? cls->name : "", cls ? " problem" : "",
+             (int)(step - key + sl), key);
+    return 1;
+}
+
+/* Error for a missing key: points at the nearest existing parent, unless
+ * the key is there misspelt. */
 int ko_ld_fail_missing(loader *L, const char *key, const char *what)
 {
+    if (misspelt(L, key))
+        return KO_ERR_INPUT;
     char parent[KO_KEY_MAX * 2];
     snprintf(parent, sizeof parent, "%s", key);
     const ko_ynode *n = NULL;
@@ -260,24 +333,55 @@ static int table(loader *L, const ko_param_desc *d, void *params)
     char *path = (char *)params + d->path_offset;
     const char *slash = strrchr(n->file, '/');
     int from_set = n->line == 0;
+    int plen;
     if (n->value[0] == '/' || from_set || !slash)
-        snprintf(path, KO_PATH_MAX, "%s", n->value);
+        plen = snprintf(path, KO_PATH_MAX, "%s", n->value);
     else
-        snprintf(path, KO_PATH_MAX, "%.*s/%s", (int)(slash - n->file), n->file,
-                 n->value);
-    FILE *f = fopen(path, "r");
-    if (!f)
-        return ko_ld_fail_at(L, n, d->path, KO_ERR_IO, "cannot open '%s': %s",
-                             path, strerror(errno));
+        plen = snprintf(path, KO_PATH_MAX, "%.*s/%s", (int)(slash - n->file),
+                        n->file, n->value);
+    /* a cut name could open another file */
+    if (plen < 0 || plen >= KO_PATH_MAX)
+        return ko_ld_fail_at(L, n, d->path, KO_ERR_INPUT,
+                             "the table's path is %d bytes; at most %d are "
+                             "supported",
+                             plen, KO_PATH_MAX - 1);
+    /* Read whole (capped), so that a line of any length is one line: a
+     * long comment is never split into a comment and a data row. */
+    char *text = NULL, why[160];
+    size_t tlen = 0;
+    int errnum = 0;
+    const char *verb = "open";
+    int st = ko_infile_read(path, KO_MAX_TABLE_FILE_BYTES, "a table", &text,
+                            &tlen, &errnum, &verb, why, sizeof why);
+    if (st == KO_ERR_IO && errnum)
+        return ko_ld_fail_at(L, n, d->path, st, "cannot %s '%s': %s", verb,
+                             path, strerror(errnum));
+    if (st == KO_ERR_IO)
+        return ko_ld_fail_at(L, n, d->path, st, "'%s' %s", path, why);
+    if (st != KO_OK)
+        return st;
     double *rows = (double *)((char *)params + d->offset);
     size_t *count = (size_t *)((char *)params + d->count_offset);
-    char line[512];
-    int lineno = 0, st = KO_OK;
-    size_t nrows = 0;
-    while (fgets(line, sizeof line, f)) {
-        lineno++;
+    size_t nrows = 0, len;
+    const char *cl;
+    ko_lines it;
+    ko_lines_init(&it, text, tlen);
+    while (st == KO_OK && ko_lines_next(&it, &cl, &len)) {
+        int lineno = it.lineno;
+        char *line = (char *)cl; /* in our own copy of the file */
+        if (memchr(line, '\0', len)) {
+            snprintf(L->err, L->errlen,
+                     "%s:%d: contains a NUL byte; expected text (table of "
+                     "%s)",
+                     path, lineno, d->path);
+            st = KO_ERR_INPUT;
+            break;
+        }
+        /* end the line here, so that strtod cannot run on into the next
+         * one (it skips newlines as white space) */
+        line[len] = '\0';
         char *s = line + strspn(line, " \t");
-        if (*s == '#' || *s == '\n' || *s == '\r' || *s == '\0')
+        if (*s == '#' || *s == '\0')
             continue; /* comments and blank lines */
         double a, b;
         char *end;
@@ -296,8 +400,9 @@ static int table(loader *L, const ko_param_desc *d, void *params)
         s = end + strspn(end, " \t");
         if (*s == ',')
             s++;
+        s += strspn(s, " \t");
         b = strtod(s, &end);
-        if (end == s || end[strspn(end, " \t\r\n")] != '\0') {
+        if (end == s || end[strspn(end, " \t")] != '\0') {
             snprintf(L->err, L->errlen,
                      "%s:%d: expected two numbers "
                      "'%s' (table of %s)",
@@ -342,12 +447,7 @@ static int table(loader *L, const ko_param_desc *d, void *params)
         rows[2 * nrows + 1] = b;
         nrows++;
     }
-    if (st == KO_OK && ferror(f)) {
-        snprintf(L->err, L->errlen, "%s: read error: %s", path,
-                 strerror(errno));
-        st = KO_ERR_IO;
-    }
-    fclose(f);
+    free(text);
     if (st == KO_OK && nrows < d->min_count) {
         snprintf(L->err, L->errlen,
                  "%s: %zu rows; the spline through the "
@@ -504,6 +604,11 @@ static int read_study(loader *L, ko_problem *p)
         return ko_ld_fail_missing(L, "study.vary",
                                   "a list of one or two "
                                   "{key, values | offsets}");
+    if (vary->line > 0)
+        snprintf(p->study.where, sizeof p->study.where, "%s:%d", vary->file,
+                 ko_ld_key_line_of(L, "study.vary", vary));
+    else
+        snprintf(p->study.where, sizeof p->study.where, "%s", vary->file);
     if (vary->kind != KO_YNODE_SEQ || vary->n < 1 ||
         vary->n > KO_STUDY_MAX_KEYS)
         return ko_ld_fail_at(L, vary, "study.vary", KO_ERR_INPUT,
@@ -636,66 +741,6 @@ static int model_error(loader *L, int st, const char *msg)
     return st;
 }
 
-/* FNV-1a, 64-bit: a fingerprint of the problem for run records and for
- * checking that a resumed search continues the same problem. */
-static unsigned long long fnv1a(unsigned long long h, const void *data,
-                                size_t n)
-{
-    const unsigned char *b = data;
-    for (size_t i = 0; i < n; i++) {
-        h ^= b[i];
-        h *= 1099511628211ull;
-    }
-    return h;
-}
-
-static unsigned long long problem_hash(const ko_problem *p,
-                                       const char *const *sets, size_t nsets)
-{
-    unsigned long long h = 14695981039346656037ull;
-    FILE *f = fopen(p->path, "rb"); /* its bytes, not its name */
-    if (f) {
-        char buf[4096];
-        size_t n;
-        while ((n = fread(buf, 1, sizeof buf, f)) > 0)
-            h = fnv1a(h, buf, n);
-        fclose(f);
-    }
-    for (size_t i = 0; i < nsets; i++)
-        h = fnv1a(h, sets[i], strlen(sets[i]) + 1);
-    /* the resolved parameters cover what base files contribute; table
-     * file names are left out (their rows are in), so that the same
-     * problem named by another path hashes the same */
-    void *q = malloc(p->cls->params_size);
-    if (q) {
-        memcpy(q, p->params, p->cls->params_size);
-        for (size_t i = 0; i < p->cls->nparams; i++)
-            if (p->cls->params[i].kind == KO_PARAM_TABLE)
-                memset((char *)q + p->cls->params[i].path_offset, 0,
-                       KO_PATH_MAX);
-        h = fnv1a(h, q, p->cls->params_size);
-        free(q);
-    }
-    h = fnv1a(h, p->theta, p->nframes * sizeof *p->theta);
-    h = fnv1a(h, &p->fq, sizeof p->fq);
-    /* solver settings and the design section, which a base file may
-     * change without touching this one */
-    h = fnv1a(h, p->weights, sizeof p->weights);
-    h = fnv1a(h, p->x0, sizeof p->x0);
-    h = fnv1a(h, &p->solver, sizeof p->solver);
-    if (p->design) {
-        ko_design_def *d = malloc(sizeof *d);
-        if (d) {
-            memcpy(d, p->design, sizeof *d);
-            for (int m = 0; m < d->nmodes; m++)
-                d->modes[m].surface = NULL; /* an address, not content */
-            h = fnv1a(h, d, sizeof *d);
-            free(d);
-        }
-    }
-    return h;
-}
-
 int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
                     ko_problem **out, char *err, size_t errlen)
 {
@@ -737,6 +782,7 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
         st = KO_ERR_NOMEM;
         goto fail;
     }
+    L.prob = p;
     p->path = malloc(strlen(path) + 1);
     if (!p->path) {
         st = KO_ERR_NOMEM;
@@ -794,8 +840,8 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
     }
 
     /* Load and flexion range. */
-    if ((st = ko_ld_number(&L, "quadriceps.force", "N", 0.0, 1,
-                           KO_FQ_MAX, NULL, &p->fq)))
+    if ((st = ko_ld_number(&L, "quadriceps.force", "N", 0.0, 1, KO_FQ_MAX, NULL,
+                           &p->fq)))
         goto fail;
     if (p->fq < KO_FQ_MIN) {
         st = ko_ld_fail_at(&L, ko_ynode_get(L.root, "quadriceps.force"),
@@ -893,22 +939,24 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
         const ko_ynode *n;
         int kl = 0;
         if (ko_ydoc_first_unused(L.doc, kp, sizeof kp, &n, &kl)) {
+            char hint[2 * KO_KEY_MAX + 64] = "see `kneeopt help problem` "
+                                             "for the keys";
+            char near[2 * KO_KEY_MAX + 16];
+            if (ko_ld_key_nearest(p, p->cls, kp, near, sizeof near))
+                snprintf(hint, sizeof hint, "did you mean %s?", near);
             if (kl > 0)
                 snprintf(err, errlen,
-                         "%s:%d: %s: unknown key for a %s "
-                         "problem; see `kneeopt help problem` for the keys",
-                         n->file, kl, kp, p->cls->name);
+                         "%s:%d: %s: unknown key for a %s problem; %s", n->file,
+                         kl, kp, p->cls->name, hint);
             else
-                snprintf(err, errlen,
-                         "%s %s: unknown key for a %s problem; "
-                         "see `kneeopt help problem` for the keys",
-                         n->file, kp, p->cls->name);
+                snprintf(err, errlen, "%s %s: unknown key for a %s problem; %s",
+                         n->file, kp, p->cls->name, hint);
             st = KO_ERR_INPUT;
             goto fail;
         }
     }
 
-    p->hash = problem_hash(p, sets, nsets);
+    p->hash = ko_problem_fingerprint(p);
     ko_model_destroy(m);
     ko_ydoc_destroy(L.doc);
     *out = p;
