@@ -73,6 +73,8 @@ typedef struct ko_search_opts {
     int threads;                 /* 0 = OpenMP default */
     uint64_t seed;               /* sampler seed (LHS, Sobol shift) */
     int resume;                  /* continue the run found in dir */
+    int force;                   /* replace the outputs of an earlier run
+                                    in dir (else such a dir is refused) */
     const char *dir;             /* output directory */
     int curves;                  /* write the Pareto designs' curves */
     const char *command;         /* the command line, for run.json */

@@ -131,6 +131,8 @@ int ko_cmd_optimize(int argc, char *const *argv, FILE *out, FILE *err)
             cli_opts[ncli++] = a.value;
         } else if (!strcmp(o, "resume") && !a.value) {
             so.resume = 1;
+        } else if (!strcmp(o, "force") && !a.value) {
+            so.force = 1;
         } else if (!strcmp(o, "no-curves") && !a.value) {
             so.curves = 0;
         } else if (!strcmp(o, "progress") && !a.value) {
@@ -143,6 +145,11 @@ int ko_cmd_optimize(int argc, char *const *argv, FILE *out, FILE *err)
     int st = ko_cli_common_check(&c, 1, "output directory", err);
     if (st != KO_EXIT_OK)
         return st;
+    if (so.resume && so.force)
+        return ko_cli_usage_error(err, "optimize",
+                                  "--resume continues the run in %s and "
+                                  "--force replaces it: give one of them",
+                                  c.output);
     const char *problem = c.problem, *dir = c.output;
     const int quiet = c.quiet;
 

@@ -1,6 +1,7 @@
 /* cmd_study.c - `kneeopt study`: a sensitivity study to a directory. */
 #include "cli/cli.h"
 #include "io/atomic.h"
+#include "io/outdir.h"
 #include "io/study_out.h"
 #include "kneeopt/problem.h"
 #include "kneeopt/status.h"
@@ -66,6 +67,7 @@ int ko_cmd_study(int argc, char *const *argv, FILE *out, FILE *err)
     char msg[1024];
     ko_problem *p = NULL;
     ko_study_result *r = NULL;
+    ko_outdir_lock *lock = NULL;
     int st;
 
     if ((rc = ko_cli_load(err, problem, c.sets, c.nsets, 0, &p)) != KO_EXIT_OK)
@@ -83,6 +85,14 @@ int ko_cmd_study(int argc, char *const *argv, FILE *out, FILE *err)
     st = ko_mkdir_p(dir, msg, sizeof msg);
     if (st != KO_OK) {
         fprintf(err, "kneeopt: error: %s\n", msg);
+        goto done;
+    }
+    /* one run per directory, held until the last file is written */
+    if ((st = ko_outdir_lock_take(dir, &lock, msg, sizeof msg)) == KO_OK)
+        st = ko_study_claim_dir(p, dir, msg, sizeof msg);
+    if (st != KO_OK) {
+        fprintf(err, "kneeopt: error: %s\n", msg);
+        rc = st == KO_ERR_INPUT ? KO_EXIT_USAGE : KO_EXIT_FAILURE;
         goto done;
     }
     progress pr = {err, ko_now()};
@@ -121,6 +131,7 @@ int ko_cmd_study(int argc, char *const *argv, FILE *out, FILE *err)
                 r->ncases, r->nframes, ko_now() - pr.t0, dir);
     rc = (bad || notrun) ? KO_EXIT_FAILURE : KO_EXIT_OK;
 done:
+    ko_outdir_lock_release(lock);
     ko_study_result_destroy(r);
     ko_problem_destroy(p);
     return rc;

@@ -1,19 +1,133 @@
 /* study_out.c - a study's CSV files and plot. */
 #include "io/study_out.h"
 #include "io/atomic.h"
+#include "io/outdir.h"
 #include "io/csv.h"
 #include "io/frames.h"
 #include "plot/svgplot.h"
 #include "kneeopt/status.h"
 
+#include <dirent.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 static void case_file(size_t i, char *buf, size_t len)
 {
     snprintf(buf, len, "case_%03zu.csv", i);
+}
+
+/* Whether name is one a study writes; *icase = NNN of case_NNN.csv (else
+ * SIZE_MAX). */
+static int study_file(const char *name, size_t *icase)
+{
+    static const char *const fixed[] = {"summary.csv", "curves.svg",
+                                        "heatmap_ma_eff.svg",
+                                        "heatmap_ma_eff_thesis.svg"};
+    unsigned long long k;
+    char tail[8];
+    int n = 0;
+    *icase = (size_t)-1;
+    for (size_t i = 0; i < sizeof fixed / sizeof fixed[0]; i++)
+        if (!strcmp(name, fixed[i]))
+            return 1;
+    if (sscanf(name, "case_%3llu%n", &k, &n) == 1 && n == 8 &&
+        sscanf(name + n, "%7s", tail) == 1 && !strcmp(tail, ".csv")) {
+        *icase = (size_t)k;
+        return 1;
+    }
+    if (sscanf(name, "case_%llu%7s", &k, tail) == 2 && !strcmp(tail, ".csv") &&
+        k >= 1000) {
+        *icase = (size_t)k; /* more than 999 cases: wider numbers */
+        return 1;
+    }
+    return 0;
+}
+
+int ko_study_claim_dir(const ko_problem *p, const char *dir, char *err,
+                       size_t errlen)
+{
+    ko_outdir_remove_orphans(dir, NULL);
+    DIR *d = opendir(dir);
+    if (!d) {
+        snprintf(err, errlen, "cannot read directory %s", dir);
+        return KO_ERR_IO;
+    }
+    size_t dl = strlen(dir);
+    char *path = malloc(dl + 300), other[256] = "";
+    int own = 0, st = KO_OK;
+    struct dirent *e;
+    if (!path) {
+        closedir(d);
+        return KO_ERR_NOMEM;
+    }
+    while (st == KO_OK && (e = readdir(d)) != NULL) {
+        size_t k;
+        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..") ||
+            !strcmp(e->d_name, KO_OUTDIR_LOCK_NAME))
+            continue;
+        snprintf(path, dl + 300, "%s/%s", dir, e->d_name);
+        if (!study_file(e->d_name, &k)) {
+            if (!other[0])
+                snprintf(other, sizeof other, "%s", e->d_name);
+            continue;
+        }
+        if (ko_same_file(path, p->path)) {
+            snprintf(err, errlen,
+                     "%s: the problem file is where this study writes its "
+                     "output (%s); choose another output directory",
+                     p->path, path);
+            st = KO_ERR_INPUT;
+        }
+        if (!strcmp(e->d_name, "summary.csv")) {
+            /* a study's own: its header, as ko_study_write_summary
+             * writes it */
+            FILE *f = fopen(path, "r");
+            char head[6] = "";
+            own = f && fread(head, 1, 5, f) == 5 && !memcmp(head, "case,", 5);
+            if (f)
+                fclose(f);
+        }
+    }
+    closedir(d);
+    free(path);
+    if (st == KO_OK && !own && other[0]) {
+        snprintf(err, errlen,
+                 "%s is not empty (it holds %s) and holds no study: a study "
+                 "writes into an empty directory or one of an earlier "
+                 "study; choose another directory",
+                 dir, other);
+        st = KO_ERR_INPUT;
+    }
+    return st;
+}
+
+/* After a study is written: removes the files of an earlier one that this
+ * one did not write: cases from ncases on, the plots not drawn. */
+static void remove_stale(const char *dir, size_t ncases, int plot, int heat)
+{
+    DIR *d = opendir(dir);
+    size_t dl = strlen(dir);
+    char *path = malloc(dl + 300);
+    struct dirent *e;
+    while (d && path && (e = readdir(d)) != NULL) {
+        size_t k;
+        if (!study_file(e->d_name, &k))
+            continue;
+        int stale = k != (size_t)-1
+                        ? k >= ncases
+                        : (!strcmp(e->d_name, "curves.svg") && !plot) ||
+                              (!strncmp(e->d_name, "heatmap_", 8) && !heat);
+        if (stale) {
+            snprintf(path, dl + 300, "%s/%s", dir, e->d_name);
+            unlink(path);
+        }
+    }
+    if (d)
+        closedir(d);
+    free(path);
 }
 
 int ko_study_write_summary(FILE *fp, const ko_problem *p,
@@ -266,7 +380,8 @@ int ko_study_write(const ko_problem *p, const ko_study_result *r,
         snprintf(path, dl + 64, "%s/curves.svg", dir);
         st = write_plot(path, p, r, err, errlen);
     }
-    if (st == KO_OK && plot && p->study.naxes == 2 && p->study.nangles > 0) {
+    const int heat = plot && p->study.naxes == 2 && p->study.nangles > 0;
+    if (st == KO_OK && heat) {
         snprintf(path, dl + 64, "%s/heatmap_ma_eff.svg", dir);
         st = write_heatmap(path, p, r, 1, "ma_eff (cm)", err, errlen);
         if (st == KO_OK) {
@@ -275,6 +390,8 @@ int ko_study_write(const ko_problem *p, const ko_study_result *r,
                 write_heatmap(path, p, r, 2, "ma_eff_thesis (cm)", err, errlen);
         }
     }
+    if (st == KO_OK)
+        remove_stale(dir, r->ncases, plot, heat);
     free(path);
     return st;
 }

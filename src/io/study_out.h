@@ -14,11 +14,28 @@
  *   curves.svg      Fr, ma_eff and ma_eff_thesis against flexion, a line
  *                   per case, the nominal case highlighted (unless
  *                   plot == 0).
- * Every file is written atomically.  Returns KO_OK or KO_ERR_IO /
+ * Every file is written atomically.  Afterwards the files an earlier
+ * study left in dir that this one did not write (case_NNN.csv beyond its
+ * cases, plots it did not draw) are removed: dir then holds what a study
+ * into an empty directory would.  Returns KO_OK or KO_ERR_IO /
  * KO_ERR_NOMEM with err naming the path.
  */
 int ko_study_write(const ko_problem *p, const ko_study_result *r,
                    const char *dir, int plot, char *err, size_t errlen);
+
+/*
+ * Checks that a study may write into dir (which exists, and whose lock
+ * the caller holds): dir must be empty, or a study's own (it holds a
+ * summary.csv a study wrote); any other file or folder in it is left
+ * alone, but a dir with no study in it and something else is refused, so
+ * that a study never mixes its files with another run's.  The problem
+ * file being read must not be one of the files a study writes there.
+ * Also removes the temporaries a killed study left.
+ *
+ * Returns KO_OK, or KO_ERR_INPUT with err naming dir and what is in it.
+ */
+int ko_study_claim_dir(const ko_problem *p, const char *dir, char *err,
+                       size_t errlen);
 
 /* Writes the summary table (summary.csv's content) to fp. */
 int ko_study_write_summary(FILE *fp, const ko_problem *p,

@@ -22,17 +22,20 @@
 #include "kneeopt/status.h"
 #include "kneeopt/version.h"
 #include "io/atomic.h"
+#include "io/outdir.h"
 #include "io/csv.h"
 #include "io/json.h"
 #include "io/frames.h"
 #include "plot/svgplot.h"
 #include "io/clock.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -676,8 +679,122 @@ static int write_front(run *r, ko_design_ws *ws)
 
 /* ------------------------------------------------------------ the run */
 
+/* The files and folders a search writes into its directory: what makes a
+ * directory "hold a run" (a new run refuses it without --resume or
+ * --force) and what --force removes.  Other files (a README) are kept. */
+static const char *const run_outputs[] = {"evaluations.log", "evaluations.csv",
+                                          "pareto.csv",      "run.json",
+                                          "front.svg",       "curves"};
+enum { NRUN_OUTPUTS = sizeof run_outputs / sizeof run_outputs[0] };
+
+/* Empties curves/ of the design files a search writes there; with rmdir
+ * also removes the folder (then empty, unless the user put files in it). */
+static void remove_curves(const char *dir, int rm)
+{
+    char sub[1100];
+    snprintf(sub, sizeof sub, "%s/curves", dir);
+    DIR *d = opendir(sub);
+    struct dirent *e;
+    while (d && (e = readdir(d)) != NULL) {
+        unsigned long long id;
+        char tail[8], path[1400];
+        if (sscanf(e->d_name, "design_%llu%7s", &id, tail) == 2 &&
+            !strcmp(tail, ".csv")) {
+            snprintf(path, sizeof path, "%s/%s", sub, e->d_name);
+            unlink(path);
+        }
+    }
+    if (d)
+        closedir(d);
+    if (rm)
+        rmdir(sub);
+}
+
+/* Called with the directory locked: removes the temporaries of a killed
+ * run, and refuses a directory that holds an earlier run's outputs unless
+ * it is continued (--resume) or replaced (--force).  Never touches the
+ * problem file being read, wherever it sits. */
+static int claim_dir(const ko_problem *p, const ko_search_opts *o, char *err,
+                     size_t errlen)
+{
+    char path[1100], parent[1100];
+    const char *pp = p->path ? p->path : "";
+    const char *slash = strrchr(pp, '/');
+    snprintf(parent, sizeof parent, "%.*s", slash ? (int)(slash - pp) : 1,
+             slash ? pp : ".");
+    snprintf(path, sizeof path, "%s/curves", o->dir);
+    int in_curves = ko_same_file(parent, path);
+    for (int i = 0; i < NRUN_OUTPUTS; i++) {
+        snprintf(path, sizeof path, "%s/%s", o->dir, run_outputs[i]);
+        if (in_curves || ko_same_file(pp, path)) {
+            snprintf(err, errlen,
+                     "%s: the problem file is where this search writes its "
+                     "output (%s); choose another output directory",
+                     pp, in_curves ? "curves/" : run_outputs[i]);
+            return KO_ERR_INPUT;
+        }
+    }
+    ko_outdir_remove_orphans(o->dir, "curves");
+    if (o->resume)
+        return KO_OK;
+    for (int i = 0; i < NRUN_OUTPUTS; i++) {
+        struct stat sb;
+        snprintf(path, sizeof path, "%s/%s", o->dir, run_outputs[i]);
+        if (lstat(path, &sb) != 0)
+            continue;
+        if (!o->force) {
+            snprintf(err, errlen,
+                     "%s already holds a run (%s); continue it with "
+                     "--resume, replace it with --force, or choose another "
+                     "directory",
+                     o->dir, path);
+            return KO_ERR_INPUT;
+        }
+        if (!strcmp(run_outputs[i], "curves"))
+            remove_curves(o->dir, 1);
+        else if (unlink(path) != 0) {
+            snprintf(err, errlen, "--force: cannot remove %s: %s", path,
+                     strerror(errno));
+            return KO_ERR_IO;
+        }
+    }
+    return KO_OK;
+}
+
+static int search_locked(ko_problem *p, const ko_search_opts *o,
+                         ko_search_result *res, char *err, size_t errlen);
+
 int ko_search_run(ko_problem *p, const ko_search_opts *o, ko_search_result *res,
                   char *err, size_t errlen)
+{
+    memset(res, 0, sizeof *res);
+    if (err && errlen)
+        err[0] = '\0';
+    if (!p || !p->design || !o || !o->dir || o->budget == 0)
+        return KO_ERR_ARG;
+    if (strlen(o->dir) > 1024 - 64) {
+        snprintf(err, errlen,
+                 "output directory name too long (%zu characters; at most "
+                 "%d)",
+                 strlen(o->dir), 1024 - 64);
+        return KO_ERR_INPUT;
+    }
+    /* one run per directory, for the whole run: a second one (or a
+     * --resume of a live one) would interleave its rows with ours */
+    ko_outdir_lock *lock;
+    int st = ko_mkdir_p(o->dir, err, errlen);
+    if (st == KO_OK)
+        st = ko_outdir_lock_take(o->dir, &lock, err, errlen);
+    if (st != KO_OK)
+        return st;
+    if ((st = claim_dir(p, o, err, errlen)) == KO_OK)
+        st = search_locked(p, o, res, err, errlen);
+    ko_outdir_lock_release(lock);
+    return st;
+}
+
+static int search_locked(ko_problem *p, const ko_search_opts *o,
+                         ko_search_result *res, char *err, size_t errlen)
 {
     run R = {0}, *r = &R;
     FILE *log = NULL;
@@ -787,8 +904,9 @@ int ko_search_run(ko_problem *p, const ko_search_opts *o, ko_search_result *res,
     if (fresh) {
         if (!o->resume && access(lp, F_OK) == 0) {
             snprintf(err, errlen,
-                     "%s already holds a run (%s); continue it "
-                     "with --resume, or choose another directory",
+                     "%s already holds a run (%s); continue it with "
+                     "--resume, replace it with --force, or choose another "
+                     "directory",
                      o->dir, lp);
             st = KO_ERR_INPUT;
             goto done;

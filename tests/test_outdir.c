@@ -1,0 +1,420 @@
+/*
+ * test_outdir.c - one owner per output directory, and clean outputs
+ * (issue 9, items 1 and 3).
+ *
+ * What broke: two `optimize` runs into one directory both exited 0 in 12
+ * of 76 races and left a log matching neither; `--resume` against a live
+ * run duplicated rows; the overwrite guard looked only for
+ * evaluations.log, so a run into a directory with a shipped pareto.csv
+ * replaced it; a killed run's `*.tmp.*` files stayed for ever; `study -o`
+ * into a used directory mixed stale case files with the new summary.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <dirent.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+
+#include "support/cli_run.h"
+
+#define DESIGN KO_SOURCE_DIR "/problems/hinge_design.yaml"
+#define STUDY KO_SOURCE_DIR "/problems/thesis_hinge_ap.yaml"
+
+extern char **environ;
+
+static char tmpdir[256];
+
+static int setup(void **state)
+{
+    (void)state;
+    make_tmpdir(tmpdir, sizeof tmpdir);
+    return tmpdir[0] ? 0 : -1;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    return remove_tmpdir(tmpdir);
+}
+
+/* Starts the real executable with argv (NULL-terminated, argv[0] the
+ * command), its standard error into errfile (or /dev/null). */
+static pid_t spawn_kneeopt(const char *const *args, const char *errfile)
+{
+    const char *argv[40] = {KO_KNEEOPT_EXE};
+    int n = 1;
+    while (*args && n < 39)
+        argv[n++] = *args++;
+    argv[n] = NULL;
+    pid_t pid;
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 2, errfile ? errfile : "/dev/null",
+                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    int rc = posix_spawn(&pid, KO_KNEEOPT_EXE, &fa, NULL, (char *const *)argv,
+                         environ);
+    posix_spawn_file_actions_destroy(&fa);
+    assert_int_equal(rc, 0);
+    return pid;
+}
+
+static int wait_exit(pid_t pid)
+{
+    int status;
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+static char *read_in(const char *dir, const char *name)
+{
+    char p[600];
+    snprintf(p, sizeof p, "%s/%s", dir, name);
+    return slurp_file(p);
+}
+
+static int exists_in(const char *dir, const char *name)
+{
+    char p[600];
+    struct stat sb;
+    snprintf(p, sizeof p, "%s/%s", dir, name);
+    return lstat(p, &sb) == 0;
+}
+
+static int lines_of(const char *s)
+{
+    int n = 0;
+    for (; s && *s; s++)
+        n += *s == '\n';
+    return n;
+}
+
+static void two_runs_into_one_directory_never_both_succeed(void **state)
+{
+    (void)state;
+    /* two different seeds, started together, many times: exactly one
+     * wins and the directory is all its own (the log's fingerprint, the
+     * row count and run.json agree) */
+    for (int race = 0; race < 30; race++) {
+        char dir[300], e1[320], e2[320];
+        snprintf(dir, sizeof dir, "%s/race%02d", tmpdir, race);
+        snprintf(e1, sizeof e1, "%s/race%02d_1.err", tmpdir, race);
+        snprintf(e2, sizeof e2, "%s/race%02d_2.err", tmpdir, race);
+        const char *a1[] = {"optimize", DESIGN, "-o",          dir,
+                            "--budget", "300",  "--threads",   "1",
+                            "--seed",   "1",    "--no-curves", "-q",
+                            NULL};
+        const char *a2[] = {"optimize", DESIGN, "-o",          dir,
+                            "--budget", "300",  "--threads",   "1",
+                            "--seed",   "2",    "--no-curves", "-q",
+                            NULL};
+        pid_t p1 = spawn_kneeopt(a1, e1), p2 = spawn_kneeopt(a2, e2);
+        int r1 = wait_exit(p1), r2 = wait_exit(p2);
+        assert_true((r1 == 0 && r2 == 2) || (r1 == 2 && r2 == 0));
+        char *loser = slurp_file(r1 == 2 ? e1 : e2);
+        assert_non_null(loser);
+        /* refused either while the winner runs (naming it) or after */
+        assert_true(strstr(loser, "is in use: process ") ||
+                    strstr(loser, "already holds a run"));
+        free(loser);
+        char *log = read_in(dir, "evaluations.log"),
+             *json = read_in(dir, "run.json");
+        assert_non_null(log);
+        assert_non_null(json);
+        assert_non_null(strstr(log, r1 == 0 ? "seed=1 " : "seed=2 "));
+        assert_non_null(
+            strstr(json, r1 == 0 ? "\"seed\": 1," : "\"seed\": 2,"));
+        assert_non_null(strstr(json, "\"evaluations\": 300,"));
+        assert_int_equal(lines_of(log), 302); /* fingerprint, header, rows */
+        assert_false(exists_in(dir, ".kneeopt.lock")); /* released */
+        free(log);
+        free(json);
+    }
+    /* two --resume of one interrupted run, started together: without the
+     * lock both appended the same rows */
+    char base[300], *full;
+    snprintf(base, sizeof base, "%s/resumed", tmpdir);
+    cli_result r = cli_run("optimize", DESIGN, "-o", base, "--budget", "800",
+                           "--threads", "1", "--no-curves", "-q", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    full = read_in(base, "evaluations.log");
+    char *cut = full;
+    for (int k = 0; k < 12; k++) /* fingerprint, header, 10 rows */
+        cut = strchr(cut, '\n') + 1;
+    *cut = '\0';
+    for (int race = 0; race < 20; race++) {
+        char dir[300], p[400];
+        snprintf(dir, sizeof dir, "%s/rrace%02d", tmpdir, race);
+        mkdir(dir, 0777);
+        snprintf(p, sizeof p, "%s/evaluations.log", dir);
+        write_file(p, full);
+        const char *a[] = {"optimize",    DESIGN, "-o",        dir,
+                           "--budget",    "800",  "--threads", "1",
+                           "--no-curves", "-q",   "--resume",  NULL};
+        pid_t p1 = spawn_kneeopt(a, NULL), p2 = spawn_kneeopt(a, NULL);
+        int r1 = wait_exit(p1), r2 = wait_exit(p2);
+        /* the second waits for nobody: refused, or (the first done)
+         * resuming a finished run */
+        assert_true((r1 == 0 || r1 == 2) && (r2 == 0 || r2 == 2));
+        assert_true(r1 == 0 || r2 == 0);
+        char *log = read_in(dir, "evaluations.log");
+        const char *l = strchr(strchr(log, '\n') + 1, '\n') + 1;
+        long expect = 0;
+        for (; *l; l = strchr(l, '\n') + 1, expect++)
+            assert_int_equal(strtol(l, NULL, 10), expect);
+        assert_int_equal(expect, 800);
+        free(log);
+    }
+    free(full);
+
+    /* two studies the same way */
+    for (int race = 0; race < 10; race++) {
+        char dir[300];
+        snprintf(dir, sizeof dir, "%s/srace%02d", tmpdir, race);
+        const char *a[] = {"study", STUDY, "-o", dir, "-q", NULL};
+        pid_t p1 = spawn_kneeopt(a, NULL), p2 = spawn_kneeopt(a, NULL);
+        int r1 = wait_exit(p1), r2 = wait_exit(p2);
+        /* a study may write into its own: both may succeed in turn, but
+         * never into each other's files at once */
+        assert_true(r1 == 0 || r1 == 2);
+        assert_true(r2 == 0 || r2 == 2);
+        assert_true(r1 == 0 || r2 == 0);
+        char *sum = read_in(dir, "summary.csv");
+        assert_non_null(sum);
+        assert_int_equal(lines_of(sum), 8);
+        free(sum);
+    }
+}
+
+/* Waits until the run in dir has logged some designs. */
+static void wait_for_rows(const char *dir, pid_t pid)
+{
+    struct timespec ts = {0, 2000000};
+    for (int i = 0; i < 5000; i++) {
+        char *log = read_in(dir, "evaluations.log");
+        int n = lines_of(log);
+        free(log);
+        if (n > 3)
+            return;
+        assert_int_equal(waitpid(pid, NULL, WNOHANG), 0); /* still running */
+        nanosleep(&ts, NULL);
+    }
+    fail_msg("the run logged nothing");
+}
+
+static void resume_of_a_live_run_is_refused_naming_its_pid(void **state)
+{
+    (void)state;
+    char dir[300], errf[320], want[64];
+    snprintf(dir, sizeof dir, "%s/live", tmpdir);
+    snprintf(errf, sizeof errf, "%s/live.err", tmpdir);
+    const char *a[] = {"optimize", DESIGN,        "-o",        dir,
+                       "--budget", "20000",       "--threads", "1",
+                       "-q",       "--no-curves", NULL};
+    pid_t pid = spawn_kneeopt(a, NULL);
+    wait_for_rows(dir, pid);
+    const char *again[] = {"optimize", DESIGN,        "-o",        dir,
+                           "--budget", "20000",       "--threads", "1",
+                           "-q",       "--no-curves", "--resume",  NULL};
+    assert_int_equal(wait_exit(spawn_kneeopt(again, errf)), 2);
+    char *msg = slurp_file(errf);
+    snprintf(want, sizeof want, "is in use: process %ld ", (long)pid);
+    assert_non_null(strstr(msg, want));
+    free(msg);
+    /* a study into it is refused the same way */
+    cli_result s = cli_run("study", STUDY, "-o", dir, "-q", NULL);
+    assert_int_equal(s.status, 2);
+    assert_non_null(strstr(s.err, want));
+    cli_free(&s);
+    kill(pid, SIGINT);
+    assert_int_equal(wait_exit(pid), 130);
+    /* no row twice: the indices run 0, 1, 2, ... */
+    char *log = read_in(dir, "evaluations.log");
+    const char *l = strchr(strchr(log, '\n') + 1, '\n') + 1;
+    long expect = 0;
+    for (; *l; l = strchr(l, '\n') + 1, expect++)
+        assert_int_equal(strtol(l, NULL, 10), expect);
+    assert_true(expect > 0);
+    free(log);
+}
+
+static void any_earlier_output_makes_a_new_run_refuse(void **state)
+{
+    (void)state;
+    static const char *const outputs[] = {"pareto.csv", "run.json", "front.svg",
+                                          "evaluations.csv", "curves"};
+    for (size_t i = 0; i < sizeof outputs / sizeof outputs[0]; i++) {
+        char dir[300], p[400];
+        snprintf(dir, sizeof dir, "%s/earlier%zu", tmpdir, i);
+        mkdir(dir, 0777);
+        snprintf(p, sizeof p, "%s/%s", dir, outputs[i]);
+        if (!strcmp(outputs[i], "curves"))
+            mkdir(p, 0777);
+        else
+            write_file(p, "shipped\n");
+        snprintf(p, sizeof p, "%s/README.md", dir);
+        write_file(p, "keep me\n");
+        cli_result r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "50",
+                               "-q", NULL);
+        assert_int_equal(r.status, 2);
+        assert_non_null(strstr(r.err, "already holds a run"));
+        assert_non_null(strstr(r.err, outputs[i]));
+        assert_non_null(strstr(r.err, "--force"));
+        cli_free(&r);
+        /* untouched */
+        if (strcmp(outputs[i], "curves")) {
+            char *s = read_in(dir, outputs[i]);
+            assert_string_equal(s, "shipped\n");
+            free(s);
+        }
+        /* --force replaces the run's outputs and keeps the rest */
+        r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "50", "-q",
+                    "--force", NULL);
+        assert_int_equal(r.status, 0);
+        cli_free(&r);
+        char *s = read_in(dir, "README.md");
+        assert_string_equal(s, "keep me\n");
+        free(s);
+        s = read_in(dir, "pareto.csv");
+        assert_non_null(s);
+        assert_true(!strncmp(s, "index,", 6));
+        free(s);
+    }
+    cli_result r = cli_run("optimize", DESIGN, "-o", tmpdir, "--budget", "50",
+                           "--force", "--resume", NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "give one of them"));
+    cli_free(&r);
+}
+
+static void problem_file_is_never_an_output(void **state)
+{
+    (void)state;
+    char dir[300], p[400];
+    snprintf(dir, sizeof dir, "%s/own_problem", tmpdir);
+    mkdir(dir, 0777);
+    snprintf(p, sizeof p, "%s/run.json", dir);
+    char *text = slurp_file(DESIGN);
+    /* a problem file that a run would overwrite (base: paths are
+     * relative to the file, so point it back at the shipped problems) */
+    int ln;
+    char *t = edit_line(
+        text, "base:", "base: " KO_SOURCE_DIR "/problems/hinged_thesis.yaml",
+        &ln);
+    write_file(p, t);
+    cli_result r =
+        cli_run("optimize", p, "-o", dir, "--budget", "50", "--force", NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "the problem file is where"));
+    cli_free(&r);
+    char *after = slurp_file(p);
+    assert_string_equal(after, t);
+    free(after);
+    free(t);
+    free(text);
+}
+
+static void orphan_temporaries_are_removed_at_the_next_start(void **state)
+{
+    (void)state;
+    char dir[300], p[400];
+    snprintf(dir, sizeof dir, "%s/orphans", tmpdir);
+    cli_result r =
+        cli_run("optimize", DESIGN, "-o", dir, "--budget", "60", "-q", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    /* what a kill during the final writes leaves */
+    snprintf(p, sizeof p, "%s/pareto.csv.tmp.Ab12Cd", dir);
+    write_file(p, "half");
+    snprintf(p, sizeof p, "%s/curves/design_000007.csv.tmp.zz9ZZ9", dir);
+    write_file(p, "half");
+    snprintf(p, sizeof p, "%s/notes.tmp.txt", dir); /* not one of ours */
+    write_file(p, "mine");
+    r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "60", "-q",
+                "--resume", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    assert_false(exists_in(dir, "pareto.csv.tmp.Ab12Cd"));
+    assert_false(exists_in(dir, "curves/design_000007.csv.tmp.zz9ZZ9"));
+    assert_true(exists_in(dir, "notes.tmp.txt"));
+}
+
+static int count_cases(const char *dir)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    int n = 0;
+    while (d && (e = readdir(d)) != NULL)
+        n += !strncmp(e->d_name, "case_", 5);
+    if (d)
+        closedir(d);
+    return n;
+}
+
+static void study_writes_only_into_an_empty_or_its_own_directory(void **state)
+{
+    (void)state;
+    char dir[300], p[400];
+    /* an optimize run's directory is not a study's */
+    snprintf(dir, sizeof dir, "%s/not_a_study", tmpdir);
+    cli_result r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "40",
+                           "-q", "--no-curves", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    r = cli_run("study", STUDY, "-o", dir, "-q", NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "holds no study"));
+    cli_free(&r);
+    assert_int_equal(count_cases(dir), 0);
+
+    /* its own: a second study with fewer cases leaves no stale case file
+     * (a README beside it is kept) */
+    snprintf(dir, sizeof dir, "%s/study", tmpdir);
+    r = cli_run("study", STUDY, "-o", dir, "-q", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    assert_int_equal(count_cases(dir), 7);
+    snprintf(p, sizeof p, "%s/README.md", dir);
+    write_file(p, "notes\n");
+    char *text = slurp_file(STUDY), *t;
+    int ln;
+    t = edit_line(text, "      offsets:",
+                  "      offsets: {start: -0.25, stop: 0.25, step: 0.25}", &ln);
+    char *t2 = edit_line(
+        t, "base:", "base: " KO_SOURCE_DIR "/problems/hinged_thesis.yaml", &ln);
+    snprintf(p, sizeof p, "%s/three.yaml", tmpdir);
+    write_file(p, t2);
+    r = cli_run("study", p, "-o", dir, "-q", "--no-plot", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    assert_int_equal(count_cases(dir), 3);
+    assert_false(exists_in(dir, "curves.svg")); /* not drawn this time */
+    assert_true(exists_in(dir, "README.md"));
+    char *sum = read_in(dir, "summary.csv");
+    assert_int_equal(lines_of(sum), 4);
+    free(sum);
+    free(t);
+    free(t2);
+    free(text);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(two_runs_into_one_directory_never_both_succeed),
+        cmocka_unit_test(resume_of_a_live_run_is_refused_naming_its_pid),
+        cmocka_unit_test(any_earlier_output_makes_a_new_run_refuse),
+        cmocka_unit_test(problem_file_is_never_an_output),
+        cmocka_unit_test(orphan_temporaries_are_removed_at_the_next_start),
+        cmocka_unit_test(study_writes_only_into_an_empty_or_its_own_directory),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
