@@ -406,6 +406,65 @@ static void study_writes_only_into_an_empty_or_its_own_directory(void **state)
     free(text);
 }
 
+/* 0 if files `name` in dirs a and b are the same (diff -r for folders) */
+static int same_in(const char *a, const char *b, const char *name)
+{
+    char cmd[1400];
+    snprintf(cmd, sizeof cmd, "diff -r '%s/%s' '%s/%s' >/dev/null 2>&1", a,
+             name, b, name);
+    return system(cmd);
+}
+
+static int count_files(const char *dir)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    int n = 0;
+    while (d && (e = readdir(d)) != NULL)
+        n += e->d_name[0] != '.';
+    if (d)
+        closedir(d);
+    return n;
+}
+
+static void
+outputs_after_a_stop_and_resume_are_an_uninterrupted_runs(void **state)
+{
+    (void)state;
+    char whole[300], dir[300], sub[400];
+    snprintf(whole, sizeof whole, "%s/whole", tmpdir);
+    cli_result r = cli_run("optimize", DESIGN, "-o", whole, "--budget", "3000",
+                           "--threads", "2", "-q", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    static const int sigs[] = {SIGINT, SIGTERM};
+    for (size_t k = 0; k < sizeof sigs / sizeof sigs[0]; k++) {
+        snprintf(dir, sizeof dir, "%s/stopped%zu", tmpdir, k);
+        const char *a[] = {"optimize", DESIGN,      "-o", dir,  "--budget",
+                           "3000",     "--threads", "2",  "-q", NULL};
+        pid_t pid = spawn_kneeopt(a, NULL);
+        wait_for_rows(dir, pid);
+        kill(pid, sigs[k]);
+        int rc = wait_exit(pid);
+        if (rc == 0)
+            continue; /* finished before the signal: nothing to check */
+        assert_int_equal(rc, 130);
+        r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "3000",
+                    "--threads", "2", "-q", "--resume", NULL);
+        assert_int_equal(r.status, 0);
+        cli_free(&r);
+        assert_int_equal(same_in(whole, dir, "pareto.csv"), 0);
+        assert_int_equal(same_in(whole, dir, "evaluations.csv"), 0);
+        assert_int_equal(same_in(whole, dir, "front.svg"), 0);
+        /* before: files of designs no longer on the front stayed */
+        snprintf(sub, sizeof sub, "%s/curves", whole);
+        int nw = count_files(sub);
+        snprintf(sub, sizeof sub, "%s/curves", dir);
+        assert_int_equal(count_files(sub), nw);
+        assert_int_equal(same_in(whole, dir, "curves"), 0);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -415,6 +474,8 @@ int main(void)
         cmocka_unit_test(problem_file_is_never_an_output),
         cmocka_unit_test(orphan_temporaries_are_removed_at_the_next_start),
         cmocka_unit_test(study_writes_only_into_an_empty_or_its_own_directory),
+        cmocka_unit_test(
+            outputs_after_a_stop_and_resume_are_an_uninterrupted_runs),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -40,6 +40,7 @@
 #include <unistd.h>
 
 #define LOG_MAGIC "# kneeopt evaluation log v1"
+enum { SAMPLE_MAX = 4000 }; /* front.svg's feasible designs drawn */
 
 typedef struct run {
     ko_problem *p;
@@ -57,6 +58,15 @@ typedef struct run {
     double ref_min[KO_MAX_OBJ]; /* reference point, minimisation space */
     uint64_t total, done, feasible;
     uint64_t resumed_from; /* designs read back from the log */
+    /* front.svg's sample of the feasible designs (first two objectives),
+     * kept here rather than read back from the log at the end: every
+     * stride-th feasible design in order; when it fills, every other one
+     * is dropped and the stride doubles.  It depends only on the order of
+     * the designs, so a resumed run (whose replay takes the logged ones
+     * in order) draws the same sample as an uninterrupted one. */
+    double *sample; /* SAMPLE_MAX pairs */
+    size_t nsample;
+    uint64_t sample_stride, feasible_seen;
     char *dir;
     char path[1024];
     char *err;
@@ -234,6 +244,28 @@ static int split_fields(char *line, char **fields, int max)
     return n;
 }
 
+/* A feasible design into front.svg's sample (see run.sample). */
+static void sample_add(run *r, const double *obj)
+{
+    if (!r->sample || r->d->nobj < 2)
+        return;
+    if (r->feasible_seen++ % r->sample_stride != 0)
+        return;
+    if (r->nsample == SAMPLE_MAX) {
+        for (size_t k = 0; 2 * k < SAMPLE_MAX; k++) {
+            r->sample[2 * k] = r->sample[4 * k];
+            r->sample[2 * k + 1] = r->sample[4 * k + 1];
+        }
+        r->nsample = SAMPLE_MAX / 2;
+        r->sample_stride *= 2;
+        if ((r->feasible_seen - 1) % r->sample_stride != 0)
+            return;
+    }
+    r->sample[2 * r->nsample] = obj[0];
+    r->sample[2 * r->nsample + 1] = obj[1];
+    r->nsample++;
+}
+
 /* Takes a design into the run: remembered, counted, archived. */
 static int take(run *r, const double *v, int feasible, const double *obj)
 {
@@ -241,6 +273,7 @@ static int take(run *r, const double *v, int feasible, const double *obj)
     if (st == KO_OK && feasible) {
         st = archive_add(r, r->done, obj);
         r->feasible++;
+        sample_add(r, obj);
     }
     if (st == KO_OK)
         r->done++;
@@ -542,6 +575,81 @@ static void axis_label(const run *r, int i, char *buf, size_t len)
              o->maximize ? "maximise" : "minimise");
 }
 
+/* The files and folders a search writes into its directory: what makes a
+ * directory "hold a run" (a new run refuses it without --resume or
+ * --force) and what --force removes.  Other files (a README) are kept. */
+static const char *const run_outputs[] = {"evaluations.log", "evaluations.csv",
+                                          "pareto.csv",      "run.json",
+                                          "front.svg",       "curves"};
+enum { NRUN_OUTPUTS = sizeof run_outputs / sizeof run_outputs[0] };
+
+/* Empties curves/ of the design files a search writes there; with rmdir
+ * also removes the folder (then empty, unless the user put files in it). */
+static void remove_curves(const char *dir, int rm)
+{
+    char sub[1100];
+    snprintf(sub, sizeof sub, "%s/curves", dir);
+    DIR *d = opendir(sub);
+    struct dirent *e;
+    while (d && (e = readdir(d)) != NULL) {
+        unsigned long long id;
+        char tail[8], path[1400];
+        if (sscanf(e->d_name, "design_%llu%7s", &id, tail) == 2 &&
+            !strcmp(tail, ".csv")) {
+            snprintf(path, sizeof path, "%s/%s", sub, e->d_name);
+            unlink(path);
+        }
+    }
+    if (d)
+        closedir(d);
+    if (rm)
+        rmdir(sub);
+}
+
+static int cmp_u64(const void *a, const void *b)
+{
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return (x > y) - (x < y);
+}
+
+/* Removes curves/design_N.csv of every N not on the front now (all of
+ * them, and curves/ itself, when curves are not written). */
+static void prune_curves(run *r)
+{
+    if (!r->o->curves) {
+        remove_curves(r->dir, 1);
+        return;
+    }
+    size_t n = ko_archive_size(r->archive);
+    uint64_t *ids = malloc((n + 1) * sizeof *ids);
+    char sub[1100];
+    if (!ids)
+        return;
+    for (size_t k = 0; k < n; k++) {
+        const double *f;
+        ko_archive_get(r->archive, k, &f, &ids[k]);
+    }
+    qsort(ids, n, sizeof *ids, cmp_u64);
+    snprintf(sub, sizeof sub, "%s/curves", r->dir);
+    DIR *dd = opendir(sub);
+    struct dirent *e;
+    while (dd && (e = readdir(dd)) != NULL) {
+        unsigned long long id;
+        char tail[8], path[1400];
+        if (sscanf(e->d_name, "design_%llu%7s", &id, tail) != 2 ||
+            strcmp(tail, ".csv") != 0)
+            continue;
+        uint64_t key = id;
+        if (bsearch(&key, ids, n, sizeof *ids, cmp_u64))
+            continue;
+        snprintf(path, sizeof path, "%s/%s", sub, e->d_name);
+        unlink(path);
+    }
+    if (dd)
+        closedir(dd);
+    free(ids);
+}
+
 /* pareto.csv, curves/ and front.svg, from the archive's members
  * re-evaluated (evaluation is deterministic: the same numbers). */
 static int write_front(run *r, ko_design_ws *ws)
@@ -626,33 +734,21 @@ static int write_front(run *r, ko_design_ws *ws)
     }
     st = ko_afile_commit(af, r->err, r->errlen);
 
+    /* curves/ as an uninterrupted run leaves it: the files of designs
+     * that have left the front since an earlier write go */
+    if (st == KO_OK)
+        prune_curves(r);
+
     /* front.svg: the first two objectives; the front, a sample of the
-     * feasible designs from the log, the nominal design */
+     * feasible designs (run.sample), the nominal design */
     if (st == KO_OK && d->nobj >= 2) {
-        enum { MAXS = 4000 };
-        double *sx = malloc(MAXS * sizeof *sx), *sy = malloc(MAXS * sizeof *sy);
-        size_t ns = 0;
-        char logp[1024], *line = NULL;
-        size_t cap = 0;
-        snprintf(logp, sizeof logp, "%s/evaluations.log", r->dir);
-        FILE *in = fopen(logp, "r");
-        uint64_t stride = r->feasible / MAXS + 1, seen = 0;
-        while (sx && sy && in && getline(&line, &cap, in) > 0) {
-            char *fld[KO_MAX_DVARS + KO_MAX_OBJ + KO_MAX_CONS + 8];
-            if (line[0] == '#' || line[0] == 'i')
-                continue;
-            int nf = split_fields(line, fld, (int)(sizeof fld / sizeof fld[0]));
-            if (nf < 3 + d->nvars + 2 || strcmp(fld[1 + d->nvars], "1"))
-                continue;
-            if (seen++ % stride == 0 && ns < MAXS) {
-                sx[ns] = strtod(fld[3 + d->nvars], NULL);
-                sy[ns] = strtod(fld[4 + d->nvars], NULL);
-                ns++;
-            }
+        size_t ns = r->sample ? r->nsample : 0;
+        double *sx = malloc((ns + 1) * sizeof *sx),
+               *sy = malloc((ns + 1) * sizeof *sy);
+        for (size_t k = 0; sx && sy && k < ns; k++) {
+            sx[k] = r->sample[2 * k];
+            sy[k] = r->sample[2 * k + 1];
         }
-        free(line);
-        if (in)
-            fclose(in);
         double nx = r->nominal.obj[0], ny = r->nominal.obj[1];
         ko_plot_series ser[3] = {
             {"feasible designs (sample)", sx, sy, sx && sy ? ns : 0,
@@ -678,37 +774,6 @@ static int write_front(run *r, ko_design_ws *ws)
 }
 
 /* ------------------------------------------------------------ the run */
-
-/* The files and folders a search writes into its directory: what makes a
- * directory "hold a run" (a new run refuses it without --resume or
- * --force) and what --force removes.  Other files (a README) are kept. */
-static const char *const run_outputs[] = {"evaluations.log", "evaluations.csv",
-                                          "pareto.csv",      "run.json",
-                                          "front.svg",       "curves"};
-enum { NRUN_OUTPUTS = sizeof run_outputs / sizeof run_outputs[0] };
-
-/* Empties curves/ of the design files a search writes there; with rmdir
- * also removes the folder (then empty, unless the user put files in it). */
-static void remove_curves(const char *dir, int rm)
-{
-    char sub[1100];
-    snprintf(sub, sizeof sub, "%s/curves", dir);
-    DIR *d = opendir(sub);
-    struct dirent *e;
-    while (d && (e = readdir(d)) != NULL) {
-        unsigned long long id;
-        char tail[8], path[1400];
-        if (sscanf(e->d_name, "design_%llu%7s", &id, tail) == 2 &&
-            !strcmp(tail, ".csv")) {
-            snprintf(path, sizeof path, "%s/%s", sub, e->d_name);
-            unlink(path);
-        }
-    }
-    if (d)
-        closedir(d);
-    if (rm)
-        rmdir(sub);
-}
 
 /* Called with the directory locked: removes the temporaries of a killed
  * run, and refuses a directory that holds an earlier run's outputs unless
@@ -869,6 +934,12 @@ static int search_locked(ko_problem *p, const ko_search_opts *o,
                  o->algorithm, ko_search_algorithms());
         return KO_ERR_INPUT;
     }
+    r->sample = malloc(2 * SAMPLE_MAX * sizeof *r->sample);
+    r->sample_stride = 1;
+    if (!r->sample) {
+        st = KO_ERR_NOMEM;
+        goto done;
+    }
     if ((st = ko_archive_create(r->d->nobj, &r->archive)) != KO_OK ||
         (st = ko_evaluator_create(p, o->threads, &r->ev)) != KO_OK ||
         (st = ko_design_ws_create(p, &ws)) != KO_OK)
@@ -1015,6 +1086,7 @@ done:
     if (r->pc && r->prop)
         r->pc->destroy(r->prop);
     free(r->all);
+    free(r->sample);
     ko_design_ws_destroy(ws);
     ko_evaluator_destroy(r->ev);
     ko_archive_destroy(r->archive);
