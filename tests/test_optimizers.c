@@ -500,7 +500,9 @@ static void ipopt_chain_without_a_front_keeps_its_rows(void **state)
     cli_result r =
         cli_run("optimize", pf, "-o", d, "-q", "--no-curves", "--algorithm",
                 "ipopt", "--budget", "300", "--opt", "subproblems=4", NULL);
-    assert_int_equal(r.status, 0);
+    /* no feasible design: it says so and exits 1 (issue 9) */
+    assert_int_equal(r.status, 1);
+    assert_non_null(strstr(r.err, "none of the"));
     cli_free(&r);
     char *text = slurp_file(log);
     assert_non_null(text);

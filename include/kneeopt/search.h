@@ -79,6 +79,9 @@ typedef struct ko_search_opts {
     int curves;                  /* write the Pareto designs' curves */
     const char *command;         /* the command line, for run.json */
     volatile sig_atomic_t *stop; /* set asynchronously to stop cleanly */
+    double refresh_seconds;      /* pareto.csv, front.svg, curves/ and
+                                    run.json rewritten about this often
+                                    while running (0 = 60 s) */
     ko_search_progress_fn progress;
     void *progress_ctx;
 } ko_search_opts;
@@ -92,6 +95,8 @@ typedef struct ko_search_result {
     double seconds;         /* wall time of this process */
     int interrupted;        /* 1 if stopped before the budget */
     uint64_t resumed_from;  /* designs found in the log on --resume */
+    uint64_t infeasible[KO_DREASON_COUNT]; /* infeasible designs by
+                                              reason (ko_dreason_token) */
 } ko_search_result;
 
 /* The valid --algorithm names, comma-separated, for messages and help. */

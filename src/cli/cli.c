@@ -6,6 +6,7 @@
 #include "kneeopt/status.h"
 #include "kneeopt/version.h"
 
+#include <omp.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -34,10 +35,11 @@ static const char usage_main[] =
     "  --version          print the version\n"
     "\n"
     "Exit status: 0 success; 1 the run finished but frames or cases failed\n"
-    "or the design is infeasible (all output is still written, failures\n"
-    "flagged), or an I/O failure; 2 a usage error or an invalid problem\n"
-    "file; 130 a search stopped by Ctrl-C (outputs written, --resume\n"
-    "continues).\n"
+    "or the design is infeasible, or a search found no feasible design (all\n"
+    "output is still written, failures flagged), or an I/O failure; 2 a\n"
+    "usage error, an invalid problem file or an output directory in use or\n"
+    "holding another run; 130 a search stopped by Ctrl-C, SIGTERM or SIGHUP\n"
+    "(outputs written, --resume continues).\n"
     "\n"
     "Examples:\n"
     "  kneeopt sweep problems/hinged_thesis.yaml --set hinge.x=2.69853 -o "
@@ -115,9 +117,12 @@ static const char usage_optimize[] =
     "                    reason\n"
     "  evaluations.log   the append-only record --resume continues from\n"
     "                    (an optimizer's rounds end with '# round' lines)\n"
-    "  run.json          problem, hash, options, counts (and how many were\n"
-    "                    resumed from the log), wall time of this process,\n"
-    "                    hypervolume and its reference point, version; for\n"
+    "  run.json          status (running, interrupted, complete), process\n"
+    "                    id and time of writing, problem, hash, options,\n"
+    "                    counts (and how many were resumed from the log),\n"
+    "                    infeasible designs per reason, wall time, rate and\n"
+    "                    time left of this process, hypervolume and its\n"
+    "                    reference point, version; for\n"
     "                    an optimizer also the subproblems solved, gradients\n"
     "                    computed and the subproblems' exit codes\n"
     "  front.svg         the front in its first two objectives, a sample of\n"
@@ -128,9 +133,17 @@ static const char usage_optimize[] =
     "`kneeopt evaluate DESIGN_PROBLEM --set KEY=VALUE...`.  Results are\n"
     "identical for any thread count, and a resumed run ends as an\n"
     "uninterrupted one (an optimizer's interrupted round starts again).\n"
-    "Ctrl-C (or SIGTERM) stops after the current batch (an optimizer's round\n"
-    "in progress is dropped, and solved again by --resume), writes the front\n"
-    "so far (exit status 130) and prints the command that continues.\n"
+    "While it runs, pareto.csv, front.svg, curves/ and run.json are\n"
+    "rewritten about once a minute (between batches; KNEEOPT_REFRESH_SECONDS\n"
+    "sets another interval), so a night can be watched.\n"
+    "Ctrl-C, SIGTERM or SIGHUP (a dropped terminal) stops after the current\n"
+    "batch (an optimizer's round in progress is dropped, and solved again by\n"
+    "--resume), writes the front so far (exit status 130) and prints the\n"
+    "command that continues, with every option the run's fingerprint checks\n"
+    "(--algorithm, --budget, --seed; --opt and --set as given).  After a\n"
+    "kill -9 run.json still says running; the next run into DIR marks it\n"
+    "interrupted.  The summary counts the infeasible designs by reason; a\n"
+    "search without a feasible design says so and exits with status 1.\n"
     "One run at a time per DIR: a run holds DIR/.kneeopt.lock while it\n"
     "lasts, and a second run (or a --resume of a live one) stops with exit\n"
     "status 2 naming the process that holds it.  Temporary files a killed\n"
@@ -329,6 +342,18 @@ int ko_cli_load(FILE *err, const char *path, const char *const *sets,
         return KO_EXIT_USAGE;
     }
     return KO_EXIT_OK;
+}
+
+void ko_cli_note_threads(FILE *err, int threads, int quiet)
+{
+    int cores = omp_get_num_procs();
+    if (quiet || threads <= cores)
+        return;
+    fprintf(err,
+            "kneeopt: note: --threads %d is more than the %d cores this "
+            "process may use: the extra threads only share them (the results "
+            "are the same, the run is not faster)\n",
+            threads, cores);
 }
 
 int ko_cli_show_progress(FILE *err, int forced, int quiet)

@@ -44,6 +44,11 @@ int ko_cli_usage_error(FILE *err, const char *cmd, const char *fmt, ...);
  * it, otherwise only when the stream is a terminal. */
 int ko_cli_show_progress(FILE *err, int forced, int quiet);
 
+/* A note on err (unless quiet) when threads (0 = the default) is more
+ * than the processors this process may use: the extra threads only share
+ * them. */
+void ko_cli_note_threads(FILE *err, int threads, int quiet);
+
 /* The options every command shares: the PROBLEM argument, --set,
  * -o/--output, -q/--quiet and -h/--help. */
 #define KO_CLI_MAX_SETS 256

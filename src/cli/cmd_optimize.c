@@ -16,8 +16,8 @@
 #include <unistd.h>
 
 /* The only mutable static in the program: a signal handler can reach
- * nothing else.  It is set by SIGINT/SIGTERM and polled between
- * batches. */
+ * nothing else.  It is set by SIGINT, SIGTERM and SIGHUP and polled
+ * between batches. */
 static volatile sig_atomic_t stop_requested;
 
 static void on_signal(int sig)
@@ -62,7 +62,41 @@ static void on_progress(void *ctx, const ko_search_progress *pr)
     fflush(p->err);
 }
 
+static int optimize(int argc, char *const *argv, FILE *out, FILE *err,
+                    char *hint_drop);
+
+/* " WORD", quoted for a POSIX shell where it needs it. */
+static void put_shell_word(FILE *err, const char *w)
+{
+    if (w[0] && !w[strspn(w, "abcdefghijklmnopqrstuvwxyz"
+                             "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                             "0123456789_-+=.,:/@%")]) {
+        fprintf(err, " %s", w);
+        return;
+    }
+    fputs(" '", err);
+    for (; *w; w++)
+        if (*w == '\'')
+            fputs("'\\''", err);
+        else
+            fputc(*w, err);
+    fputc('\'', err);
+}
+
 int ko_cmd_optimize(int argc, char *const *argv, FILE *out, FILE *err)
+{
+    /* the arguments the resume hint leaves out: it gives the options the
+     * fingerprint checks itself, with the values this run used */
+    char *hint_drop = calloc((size_t)argc + 1, 1);
+    if (!hint_drop)
+        return KO_EXIT_FAILURE;
+    int rc = optimize(argc, argv, out, err, hint_drop);
+    free(hint_drop);
+    return rc;
+}
+
+static int optimize(int argc, char *const *argv, FILE *out, FILE *err,
+                    char *hint_drop)
 {
     ko_args a = {argc, argv, 1, NULL, NULL, 0, ""};
     ko_cli_common c = {.cmd = "optimize"};
@@ -77,8 +111,15 @@ int ko_cmd_optimize(int argc, char *const *argv, FILE *out, FILE *err)
     int ncli = 0;
     so.seed = 1;
     so.curves = 1;
-    while ((o = ko_args_next(&a, KO_CLI_COMMON_VALUES
-                             "|algorithm|a|budget|n|threads|j|seed|opt"))) {
+    int arg_at = a.i;
+    for (; (o = ko_args_next(&a, KO_CLI_COMMON_VALUES
+                             "|algorithm|a|budget|n|threads|j|seed|opt"));
+         arg_at = a.i) {
+        if (!strcmp(o, "a") || !strcmp(o, "algorithm") || !strcmp(o, "n") ||
+            !strcmp(o, "budget") || !strcmp(o, "seed") ||
+            !strcmp(o, "resume") || !strcmp(o, "force"))
+            for (int k = arg_at; k < a.i; k++)
+                hint_drop[k] = 1;
         int h = ko_cli_common_opt(&a, o, &c, out, err);
         if (h < 0)
             return c.exit;
@@ -145,6 +186,10 @@ int ko_cmd_optimize(int argc, char *const *argv, FILE *out, FILE *err)
     int st = ko_cli_common_check(&c, 1, "output directory", err);
     if (st != KO_EXIT_OK)
         return st;
+    if (force_progress && c.quiet)
+        return ko_cli_usage_error(err, "optimize",
+                                  "--progress and --quiet contradict each "
+                                  "other: give one of them");
     if (so.resume && so.force)
         return ko_cli_usage_error(err, "optimize",
                                   "--resume continues the run in %s and "
@@ -152,6 +197,7 @@ int ko_cmd_optimize(int argc, char *const *argv, FILE *out, FILE *err)
                                   c.output);
     const char *problem = c.problem, *dir = c.output;
     const int quiet = c.quiet;
+    ko_cli_note_threads(err, so.threads, quiet);
 
     char msg[2048] = "", cmd[2048] = "kneeopt";
     for (int i = 0; i < argc; i++) {
@@ -194,19 +240,35 @@ int ko_cmd_optimize(int argc, char *const *argv, FILE *out, FILE *err)
         so.progress = on_progress;
         so.progress_ctx = &pr;
     }
-    struct sigaction sa, old_int, old_term;
+    /* for tests and the impatient: how often the outputs are refreshed
+     * while running (documented in docs/optimizers.md) */
+    const char *rs = getenv("KNEEOPT_REFRESH_SECONDS");
+    if (rs && *rs) {
+        char *end;
+        double v = strtod(rs, &end);
+        if (*end || !(v > 0) || v > 1e6)
+            return ko_cli_usage_error(err, "optimize",
+                                      "KNEEOPT_REFRESH_SECONDS=%s: expected "
+                                      "a number of seconds > 0",
+                                      rs);
+        so.refresh_seconds = v;
+    }
+    struct sigaction sa, old_int, old_term, old_hup;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
     sigemptyset(&sa.sa_mask);
     stop_requested = 0;
     sigaction(SIGINT, &sa, &old_int);
     sigaction(SIGTERM, &sa, &old_term);
+    /* a dropped terminal (or ssh session) stops the run cleanly too */
+    sigaction(SIGHUP, &sa, &old_hup);
 
     ko_search_result res;
     st = ko_search_run(p, &so, &res, msg, sizeof msg);
 
     sigaction(SIGINT, &old_int, NULL);
     sigaction(SIGTERM, &old_term, NULL);
+    sigaction(SIGHUP, &old_hup, NULL);
     int rc;
     if (st != KO_OK) {
         fprintf(err, "kneeopt: error: %s\n", msg);
@@ -225,29 +287,57 @@ int ko_cmd_optimize(int argc, char *const *argv, FILE *out, FILE *err)
                     (unsigned long long)res.evaluated,
                     res.resumed_from ? " (resumed)" : "",
                     (unsigned long long)res.feasible, res.front, hv, dir);
-        if (res.interrupted) {
-            /* the whole command line, pasteable: the options must match */
-            fprintf(err, "kneeopt: continue with:\n  kneeopt");
-            for (int i = 0; i < argc; i++) {
-                const char *w = argv[i];
-                /* quoted for a POSIX shell where it needs it */
-                if (w[0] && !w[strspn(w, "abcdefghijklmnopqrstuvwxyz"
-                                         "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
-                                         "0123456789_-+=.,:/@%")]) {
-                    fprintf(err, " %s", w);
-                    continue;
-                }
-                fputs(" '", err);
-                for (; *w; w++)
-                    if (*w == '\'')
-                        fputs("'\\''", err);
-                    else
-                        fputc(*w, err);
-                fputc('\'', err);
+        uint64_t bad = res.evaluated - res.feasible;
+        if (bad && (!quiet || !res.feasible)) {
+            /* why the designs were infeasible, the commonest first */
+            fprintf(err, "kneeopt: %llu infeasible:", (unsigned long long)bad);
+            int shown[KO_DREASON_COUNT] = {0};
+            for (int n = 0;; n++) {
+                int best = -1;
+                for (int k = 1; k < KO_DREASON_COUNT; k++)
+                    if (!shown[k] && res.infeasible[k] &&
+                        (best < 0 || res.infeasible[k] > res.infeasible[best]))
+                        best = k;
+                if (best < 0)
+                    break;
+                shown[best] = 1;
+                fprintf(err, "%s %llu %s", n ? "," : "",
+                        (unsigned long long)res.infeasible[best],
+                        ko_dreason_token(best));
             }
-            fprintf(err, "%s\n", so.resume ? "" : " --resume");
+            fprintf(err,
+                    " (the `reason` and `detail` columns of "
+                    "%s/evaluations.csv)\n",
+                    dir);
         }
-        rc = res.interrupted ? 130 : KO_EXIT_OK;
+        if (res.interrupted) {
+            /* pasteable: every option the run's fingerprint checks, with
+             * the value this run used (a default included), then the rest
+             * of the command line as given */
+            char budget[32], seed[32];
+            snprintf(budget, sizeof budget, "%llu",
+                     (unsigned long long)so.budget);
+            snprintf(seed, sizeof seed, "%llu", (unsigned long long)so.seed);
+            fprintf(err, "kneeopt: continue with:\n  kneeopt");
+            for (int i = 0; i < argc; i++)
+                if (!hint_drop[i])
+                    put_shell_word(err, argv[i]);
+            const char *fixed[] = {"--algorithm", so.algorithm, "--budget",
+                                   budget,        "--seed",     seed};
+            for (size_t i = 0; i < sizeof fixed / sizeof fixed[0]; i++)
+                put_shell_word(err, fixed[i]);
+            fprintf(err, " --resume\n");
+            rc = 130;
+        } else if (res.feasible == 0) {
+            fprintf(err,
+                    "kneeopt: error: none of the %llu designs is feasible: "
+                    "there is no Pareto front (see the reasons above; "
+                    "widen the design ranges or relax the constraints)\n",
+                    (unsigned long long)res.evaluated);
+            rc = KO_EXIT_FAILURE;
+        } else {
+            rc = KO_EXIT_OK;
+        }
     }
     ko_problem_destroy(p);
     return rc;

@@ -11,20 +11,27 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 typedef struct progress {
     FILE *err;
     double t0;
+    int tty;     /* a terminal: one line rewritten in place */
+    double last; /* when the last line was written (not a terminal) */
 } progress;
 
 static void on_progress(void *ctx, size_t done, size_t total)
 {
     progress *p = ctx;
-    double dt = ko_now() - p->t0;
+    double now = ko_now(), dt = now - p->t0;
     double left = done ? dt * (double)(total - done) / (double)done : 0.0;
-    fprintf(p->err, "\rkneeopt: case %zu/%zu, %.1f s elapsed, ~%.0f s left ",
-            done, total, dt, left);
-    if (done == total)
+    /* a log file gets whole lines, no carriage returns, one every 10 s */
+    if (!p->tty && done != total && now - p->last < 10.0)
+        return;
+    p->last = now;
+    fprintf(p->err, "%skneeopt: case %zu/%zu, %.1f s elapsed, ~%.0f s left%s",
+            p->tty ? "\r" : "", done, total, dt, left, p->tty ? " " : "\n");
+    if (p->tty && done == total)
         fputc('\n', p->err);
     fflush(p->err);
 }
@@ -61,6 +68,11 @@ int ko_cmd_study(int argc, char *const *argv, FILE *out, FILE *err)
     int rc = ko_cli_common_check(&c, 1, "output directory", err);
     if (rc != KO_EXIT_OK)
         return rc;
+    if (force_progress && c.quiet)
+        return ko_cli_usage_error(err, "study",
+                                  "--progress and --quiet contradict each "
+                                  "other: give one of them");
+    ko_cli_note_threads(err, threads, c.quiet);
     const char *problem = c.problem, *dir = c.output;
     const int quiet = c.quiet;
 
@@ -95,7 +107,7 @@ int ko_cmd_study(int argc, char *const *argv, FILE *out, FILE *err)
         rc = st == KO_ERR_INPUT ? KO_EXIT_USAGE : KO_EXIT_FAILURE;
         goto done;
     }
-    progress pr = {err, ko_now()};
+    progress pr = {err, ko_now(), isatty(fileno(err)), 0.0};
     int show = ko_cli_show_progress(err, force_progress, quiet);
     st = ko_study_run(p, threads, show ? on_progress : NULL, &pr, &r);
     if (st != KO_OK) {

@@ -67,6 +67,9 @@ typedef struct run {
     double *sample; /* SAMPLE_MAX pairs */
     size_t nsample;
     uint64_t sample_stride, feasible_seen;
+    uint64_t infeasible[KO_DREASON_COUNT]; /* designs per ko_dreason */
+    double t0;           /* ko_now() at the start of this process */
+    uint64_t start_done; /* r->done when the loop started */
     char *dir;
     char path[1024];
     char *err;
@@ -267,13 +270,16 @@ static void sample_add(run *r, const double *obj)
 }
 
 /* Takes a design into the run: remembered, counted, archived. */
-static int take(run *r, const double *v, int feasible, const double *obj)
+static int take(run *r, const double *v, int feasible, int reason,
+                const double *obj)
 {
     int st = remember(r, v);
     if (st == KO_OK && feasible) {
         st = archive_add(r, r->done, obj);
         r->feasible++;
         sample_add(r, obj);
+    } else if (st == KO_OK && reason > 0 && reason < KO_DREASON_COUNT) {
+        r->infeasible[reason]++;
     }
     if (st == KO_OK)
         r->done++;
@@ -284,6 +290,7 @@ static int take(run *r, const double *v, int feasible, const double *obj)
 typedef struct logged {
     double v[KO_MAX_DVARS];
     int feasible;
+    int reason; /* ko_dreason, for the counts per reason */
     double obj[KO_MAX_OBJ];
 } logged;
 
@@ -353,7 +360,8 @@ static int resume_log(run *r)
                 continue;
             uint64_t claimed = 0;
             for (size_t k = 0; k < npend && st == KO_OK; k++)
-                st = take(r, pend[k].v, pend[k].feasible, pend[k].obj);
+                st = take(r, pend[k].v, pend[k].feasible, pend[k].reason,
+                          pend[k].obj);
             for (size_t k = 0; k < nmarks && st == KO_OK; k++)
                 if ((st = r->pc->restore(r->prop, marks[k], &claimed)) != KO_OK)
                     snprintf(r->err, r->errlen,
@@ -411,6 +419,10 @@ static int resume_log(run *r)
                 }
             }
             row.feasible = strcmp(fld[1 + r->d->nvars], "1") == 0;
+            row.reason = KO_DREASON_COUNT; /* a token not known: no count */
+            for (int k = 0; k < KO_DREASON_COUNT; k++)
+                if (!strcmp(fld[2 + r->d->nvars], ko_dreason_token(k)))
+                    row.reason = k;
             for (int j = 0; j < r->d->nobj; j++)
                 row.obj[j] =
                     row.feasible ? strtod(fld[3 + r->d->nvars + j], NULL) : 0;
@@ -427,7 +439,8 @@ static int resume_log(run *r)
                 pend[npend++] = row;
                 continue; /* good_end stays at the last marker */
             }
-            if ((st = take(r, row.v, row.feasible, row.obj)) != KO_OK)
+            if ((st = take(r, row.v, row.feasible, row.reason, row.obj)) !=
+                KO_OK)
                 break;
         }
         good_end = ftell(f);
@@ -464,6 +477,16 @@ static int write_run_json(run *r, const char *status, double seconds, double hv)
     ko_json_str(f, KO_VERSION_STRING);
     fprintf(f, ",\n  \"status\": ");
     ko_json_str(f, status);
+    /* who writes, and when: a reader can tell a live run from one that
+     * was killed before it could say so (the next run marks that one
+     * interrupted: mark_stale_running) */
+    char when[32] = "";
+    time_t now = time(NULL);
+    struct tm tm;
+    if (gmtime_r(&now, &tm))
+        strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    fprintf(f, ",\n  \"pid\": %ld,\n  \"updated\": ", (long)getpid());
+    ko_json_str(f, when);
     fprintf(f, ",\n  \"problem\": ");
     ko_json_str(f, r->p->path);
     fprintf(f,
@@ -483,13 +506,31 @@ static int write_run_json(run *r, const char *status, double seconds, double hv)
             "  \"budget\": %llu,\n  \"planned\": %llu,\n  \"seed\": "
             "%llu,\n  \"threads\": %d,\n  \"evaluations\": %llu,\n  "
             "\"feasible\": %llu,\n  \"front_size\": %zu,\n  "
-            "\"resumed_from\": %llu,\n  \"wall_time_s\": %.3f,\n  "
-            "\"variables\": [",
+            "\"resumed_from\": %llu,\n  \"wall_time_s\": %.3f,\n  ",
             (unsigned long long)r->o->budget, (unsigned long long)r->total,
             (unsigned long long)r->o->seed, ko_evaluator_nthreads(r->ev),
             (unsigned long long)r->done, (unsigned long long)r->feasible,
             ko_archive_size(r->archive), (unsigned long long)r->resumed_from,
             seconds);
+    /* designs per second in this process, and the time left at that rate
+     * (for an optimizer at most: it may finish sooner) */
+    double rate = (double)(r->done - r->start_done) / fmax(seconds, 1e-9);
+    fprintf(f, "\"rate_per_s\": ");
+    ko_json_num(f, seconds > 0 ? rate : (double)NAN);
+    fprintf(f, ",\n  \"eta_s\": ");
+    ko_json_num(f, strcmp(status, "running") || !(rate > 0)
+                       ? (double)NAN
+                       : (double)(r->total > r->done ? r->total - r->done : 0) /
+                             rate);
+    fprintf(f, ",\n  \"infeasible\": {");
+    for (int k = 1, first = 1; k < KO_DREASON_COUNT; k++)
+        if (r->infeasible[k]) {
+            fprintf(f, "%s", first ? "" : ", ");
+            ko_json_str(f, ko_dreason_token(k));
+            fprintf(f, ": %llu", (unsigned long long)r->infeasible[k]);
+            first = 0;
+        }
+    fprintf(f, "},\n  \"variables\": [");
     for (int j = 0; j < r->d->nvars; j++) {
         const ko_design_var *v = &r->d->vars[j];
         fprintf(f, "%s\n    {\"key\": ", j ? "," : "");
@@ -775,6 +816,35 @@ static int write_front(run *r, ko_design_ws *ws)
 
 /* ------------------------------------------------------------ the run */
 
+/* A run.json that says "running" while nobody holds the directory's lock
+ * was left by a run that could not say it stopped (kill -9, a power cut):
+ * it is marked "interrupted", the truth.  Best effort. */
+static void mark_stale_running(const char *dir)
+{
+    static const char running[] = "\"status\": \"running\"";
+    char path[1100];
+    snprintf(path, sizeof path, "%s/run.json", dir);
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return;
+    char *text = malloc(1 << 20);
+    size_t n = text ? fread(text, 1, (1 << 20) - 1, f) : 0;
+    fclose(f);
+    if (!text)
+        return;
+    text[n] = '\0';
+    char *at = strstr(text, running);
+    ko_afile *af;
+    if (at && n < (1 << 20) - 1 && ko_afile_open(path, &af, NULL, 0) == KO_OK) {
+        FILE *o = ko_afile_stream(af);
+        fwrite(text, 1, (size_t)(at - text), o);
+        fputs("\"status\": \"interrupted\"", o);
+        fputs(at + strlen(running), o);
+        ko_afile_commit(af, NULL, 0);
+    }
+    free(text);
+}
+
 /* Called with the directory locked: removes the temporaries of a killed
  * run, and refuses a directory that holds an earlier run's outputs unless
  * it is continued (--resume) or replaced (--force).  Never touches the
@@ -800,6 +870,7 @@ static int claim_dir(const ko_problem *p, const ko_search_opts *o, char *err,
         }
     }
     ko_outdir_remove_orphans(o->dir, "curves");
+    mark_stale_running(o->dir);
     if (o->resume)
         return KO_OK;
     for (int i = 0; i < NRUN_OUTPUTS; i++) {
@@ -865,7 +936,7 @@ static int search_locked(ko_problem *p, const ko_search_opts *o,
     FILE *log = NULL;
     ko_design_ws *ws = NULL;
     ko_prop_batch batch = {0};
-    int st;
+    int st, running_json = 0;
 
     memset(res, 0, sizeof *res);
     if (err && errlen)
@@ -879,6 +950,7 @@ static int search_locked(ko_problem *p, const ko_search_opts *o,
     r->errlen = errlen;
     r->dir = (char *)o->dir;
     double t0 = ko_now();
+    r->t0 = t0;
     if (strlen(o->dir) > sizeof r->path - 64) {
         snprintf(err, errlen,
                  "output directory name too long (%zu characters; at most "
@@ -1002,15 +1074,22 @@ static int search_locked(ko_problem *p, const ko_search_opts *o,
         st = KO_ERR_IO;
         goto done;
     }
+    r->start_done = r->done;
     if ((st = write_run_json(r, "running", 0.0, hypervolume(r))) != KO_OK)
         goto done;
+    running_json = 1;
 
     const int nv = r->d->nvars;
     batch.nvars = nv;
     ko_csv c;
     ko_csv_init(&c, log, KO_CSV_DIGITS_EXACT);
-    double last_sync = ko_now();
-    uint64_t start_done = r->done;
+    double last_sync = ko_now(), last_refresh = last_sync;
+    /* the outputs so far, every refresh seconds, between batches: the
+     * evaluator never waits for them.  A refresh re-evaluates the front
+     * (as the final write does), so with a large front it is spaced out
+     * to at most a tenth of the run's time. */
+    double refresh = o->refresh_seconds > 0 ? o->refresh_seconds : 60.0,
+           refresh_cost = 0.0;
     int finished = 0;
     while (!(o->stop && *o->stop)) {
         ko_prop_batch_clear(&batch);
@@ -1030,7 +1109,7 @@ static int search_locked(ko_problem *p, const ko_search_opts *o,
         for (size_t i = 0; i < batch.n; i++) {
             const double *v = batch.designs + i * (size_t)nv;
             write_row(r, &c, r->done, v, &batch.evals[i]);
-            if ((st = take(r, v, batch.evals[i].feasible,
+            if ((st = take(r, v, batch.evals[i].feasible, batch.evals[i].reason,
                            batch.evals[i].obj)) != KO_OK)
                 goto done;
         }
@@ -1053,10 +1132,21 @@ static int search_locked(ko_problem *p, const ko_search_opts *o,
             pr.ceiling = r->pc->rounds;
             pr.feasible = r->feasible;
             pr.elapsed = ko_now() - t0;
-            pr.rate = (double)(r->done - start_done) / fmax(pr.elapsed, 1e-9);
+            pr.rate =
+                (double)(r->done - r->start_done) / fmax(pr.elapsed, 1e-9);
             pr.front = ko_archive_size(r->archive);
             pr.hypervolume = hypervolume(r);
             o->progress(o->progress_ctx, &pr);
+        }
+        double now = ko_now();
+        if (now - last_refresh >= fmax(refresh, 10.0 * refresh_cost) &&
+            !(o->stop && *o->stop)) {
+            if ((st = write_front(r, ws)) != KO_OK ||
+                (st = write_run_json(r, "running", now - t0, hypervolume(r))) !=
+                    KO_OK)
+                goto done;
+            last_refresh = ko_now();
+            refresh_cost = last_refresh - now;
         }
     }
     ko_prop_batch_free(&batch);
@@ -1075,9 +1165,24 @@ static int search_locked(ko_problem *p, const ko_search_opts *o,
         (st = write_evaluations_csv(r)) != KO_OK)
         goto done;
     res->seconds = ko_now() - t0;
+    for (int k = 0; k < KO_DREASON_COUNT; k++)
+        res->infeasible[k] = r->infeasible[k];
     st = write_run_json(r, res->interrupted ? "interrupted" : "complete",
                         res->seconds, res->hypervolume);
+    running_json = 0;
 done:
+    if (running_json) {
+        /* a failure stops the run: run.json must not say it goes on (the
+         * error, not this write's, is the one reported) */
+        char e2[256];
+        char *e = r->err;
+        size_t el = r->errlen;
+        r->err = e2;
+        r->errlen = sizeof e2;
+        write_run_json(r, "interrupted", ko_now() - t0, hypervolume(r));
+        r->err = e;
+        r->errlen = el;
+    }
     if (st != KO_OK && err && errlen && !err[0])
         snprintf(err, errlen, "search failed: %s", ko_status_str(st));
     if (log)
