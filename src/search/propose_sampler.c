@@ -94,6 +94,13 @@ static int sp_next_batch(void *self, uint64_t done, ko_prop_batch *b, char *err,
     return KO_OK;
 }
 
+/* Sobol point i is the sequence's, whatever the budget (sampler.h); a
+ * grid's levels and a Latin hypercube's strata depend on it. */
+static int sp_extendable(void *self)
+{
+    return ((sampler_prop *)self)->kind == KO_SAMPLER_SOBOL;
+}
+
 static const char *sp_name(void *self)
 {
     return ko_sampler_name(((sampler_prop *)self)->kind);
@@ -115,6 +122,7 @@ const ko_proposer_class ko_proposer_sampler = {
     .planned = sp_planned,
     .next_batch = sp_next_batch,
     .design_at = sp_design_at,
+    .extendable = sp_extendable,
     .name = sp_name,
     .destroy = sp_destroy,
 };

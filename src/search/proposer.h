@@ -89,6 +89,10 @@ typedef struct ko_proposer_class {
     int (*restore)(void *self, const char *line, uint64_t *rows);
     /* Optional: extra run.json members, each line "  \"key\": value,\n" */
     void (*write_json)(void *self, FILE *f);
+    /* Optional: 1 when design i does not depend on the budget (a Sobol
+     * sequence), so that the budget is left out of the run's fingerprint
+     * and --resume --budget N may extend a finished or interrupted run. */
+    int (*extendable)(void *self);
     /* The algorithm's name as run.json and the fingerprint give it. */
     const char *(*name)(void *self);
     void (*destroy)(void *self);

@@ -120,12 +120,18 @@ static int remember(run *r, const double *v)
 
 static void fingerprint(const run *r, char *buf, size_t len)
 {
+    /* a budget that does not change the designs (Sobol) is left out, so
+     * that --resume --budget N can extend the run */
+    char budget[48] = "";
+    if (!r->pc->extendable || !r->pc->extendable(r->prop))
+        snprintf(budget, sizeof budget, "budget=%llu ",
+                 (unsigned long long)r->o->budget);
     int n = snprintf(buf, len,
                      "%s problem_hash=%016llx algorithm=%s seed=%llu "
-                     "budget=%llu nvars=%d nobj=%d",
+                     "%snvars=%d nobj=%d",
                      LOG_MAGIC, r->p->hash, r->pc->name(r->prop),
-                     (unsigned long long)r->o->seed,
-                     (unsigned long long)r->o->budget, r->d->nvars, r->d->nobj);
+                     (unsigned long long)r->o->seed, budget, r->d->nvars,
+                     r->d->nobj);
     /* the options change the designs proposed: they are part of it, in a
      * canonical form (the last of a key, keys in order, numbers as
      * numbers), so that a resume may give them in another order or
