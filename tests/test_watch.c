@@ -341,6 +341,88 @@ static void progress_quiet_threads_and_study_progress_lines(void **state)
     cli_free(&r);
 }
 
+static int same_in(const char *a, const char *b, const char *name)
+{
+    char cmd[1400];
+    snprintf(cmd, sizeof cmd, "diff -r '%s/%s' '%s/%s' >/dev/null 2>&1", a,
+             name, b, name);
+    return system(cmd);
+}
+
+static void assert_same_run(const char *a, const char *b)
+{
+    static const char *const names[] = {"pareto.csv", "evaluations.csv",
+                                        "front.svg", "curves"};
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+        if (same_in(a, b, names[i]))
+            fail_msg("%s differs between %s and %s", names[i], a, b);
+}
+
+static void budget_extends_a_finished_or_interrupted_sobol_run(void **state)
+{
+    (void)state;
+    char dir[300], whole[300], errf[320];
+    /* finished at 800, extended to 1600: a 1600 run */
+    snprintf(dir, sizeof dir, "%s/extend", tmpdir);
+    snprintf(whole, sizeof whole, "%s/extend_whole", tmpdir);
+    cli_result r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "800",
+                           "-j", "2", "-q", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "1600", "-j", "2",
+                "-q", "--resume", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    r = cli_run("optimize", DESIGN, "-o", whole, "--budget", "1600", "-j", "2",
+                "-q", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    assert_same_run(dir, whole);
+    char *j = read_in(dir, "run.json");
+    assert_true(json_num(j, "evaluations") == 1600);
+    assert_true(json_num(j, "budget") == 1600);
+    free(j);
+    /* never cut: a smaller budget than the log holds is refused */
+    r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "1000", "-q",
+                "--resume", NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "a run is extended, never cut"));
+    cli_free(&r);
+
+    /* interrupted, then extended */
+    snprintf(dir, sizeof dir, "%s/extend_stopped", tmpdir);
+    snprintf(whole, sizeof whole, "%s/extend_stopped_whole", tmpdir);
+    snprintf(errf, sizeof errf, "%s/extend.err", tmpdir);
+    const char *a[] = {"optimize", DESIGN, "-o", dir,  "--budget",
+                       "40000",    "-j",   "1",  "-q", NULL};
+    pid_t pid = spawn_kneeopt(a, errf);
+    free(wait_running(dir, pid));
+    kill(pid, SIGINT);
+    assert_int_equal(wait_exit(pid), 130);
+    r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "2400", "-j", "2",
+                "-q", "--resume", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    r = cli_run("optimize", DESIGN, "-o", whole, "--budget", "2400", "-j", "2",
+                "-q", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    assert_same_run(dir, whole);
+
+    /* a Latin hypercube's designs depend on its budget: refused, saying
+     * so */
+    snprintf(dir, sizeof dir, "%s/extend_lhs", tmpdir);
+    r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "100", "-a", "lhs",
+                "-q", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "200", "-a", "lhs",
+                "-q", "--resume", NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "a sobol run may be extended"));
+    cli_free(&r);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -352,6 +434,7 @@ int main(void)
         cmocka_unit_test(no_feasible_design_exits_1_and_names_the_reasons),
         cmocka_unit_test(reason_counts_survive_a_resume),
         cmocka_unit_test(progress_quiet_threads_and_study_progress_lines),
+        cmocka_unit_test(budget_extends_a_finished_or_interrupted_sobol_run),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

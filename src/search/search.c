@@ -334,8 +334,14 @@ static int resume_log(run *r)
                 snprintf(r->err, r->errlen,
                          "--resume: %s:1: the log was "
                          "written for another problem or other options\n"
-                         "  log:  %s\n  this: %s",
-                         path, line, want);
+                         "  log:  %s\n  this: %s%s",
+                         path, line, want,
+                         strstr(line, " budget=")
+                             ? "\n(a grid's or Latin hypercube's designs "
+                               "depend on --budget: resume it with its "
+                               "own; a sobol run may be extended with a "
+                               "larger one)"
+                             : "");
                 st = KO_ERR_INPUT;
                 break;
             }
@@ -413,6 +419,15 @@ static int resume_log(run *r)
             /* a sampler's design must be its point: a guard against a
              * log from another sequence */
             double v[KO_MAX_DVARS];
+            if (r->pc->design_at && idx >= r->total) {
+                snprintf(r->err, r->errlen,
+                         "--resume: %s:%d: the log holds design %llu, more "
+                         "than --budget %llu: give a budget of at least the "
+                         "designs logged (a run is extended, never cut)",
+                         path, lineno, idx, (unsigned long long)r->o->budget);
+                st = KO_ERR_INPUT;
+                break;
+            }
             if (r->pc->design_at) {
                 if (design_point(r, idx, v) != KO_OK ||
                     memcmp(v, row.v, (size_t)r->d->nvars * sizeof *v)) {
