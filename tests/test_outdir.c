@@ -318,6 +318,23 @@ static void problem_file_is_never_an_output(void **state)
     char *after = slurp_file(p);
     assert_string_equal(after, t);
     free(after);
+    /* sweep -o / --plot and evaluate -o / --curves onto it (by another
+     * spelling of its path, too) */
+    char other[420];
+    snprintf(other, sizeof other, "%s/../own_problem/run.json", dir);
+    const char *cmds[][6] = {{"sweep", p, "-o", p, NULL},
+                             {"sweep", p, "--plot", other, NULL},
+                             {"evaluate", p, "-o", other, NULL},
+                             {"evaluate", p, "--curves", p, NULL}};
+    for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
+        r = cli_run(cmds[i][0], cmds[i][1], cmds[i][2], cmds[i][3], NULL);
+        assert_int_equal(r.status, 2);
+        assert_non_null(strstr(r.err, "is the problem file being read"));
+        cli_free(&r);
+        after = slurp_file(p);
+        assert_string_equal(after, t);
+        free(after);
+    }
     free(t);
     free(text);
 }

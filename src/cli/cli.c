@@ -1,5 +1,6 @@
 /* cli.c - command dispatch, help, version and the option parser. */
 #include "cli/cli.h"
+#include "io/outdir.h"
 #include "kneeopt/design.h"
 #include "kneeopt/model.h"
 #include "kneeopt/problem.h"
@@ -342,6 +343,18 @@ int ko_cli_load(FILE *err, const char *path, const char *const *sets,
         return KO_EXIT_USAGE;
     }
     return KO_EXIT_OK;
+}
+
+int ko_cli_refuse_problem_output(FILE *err, const char *cmd,
+                                 const char *problem, const char *what,
+                                 const char *path)
+{
+    if (!path || !ko_same_file(path, problem))
+        return KO_EXIT_OK;
+    return ko_cli_usage_error(err, cmd,
+                              "%s %s is the problem file being read: it "
+                              "would be overwritten; choose another file",
+                              what, path);
 }
 
 void ko_cli_note_threads(FILE *err, int threads, int quiet)

@@ -44,6 +44,13 @@ int ko_cli_usage_error(FILE *err, const char *cmd, const char *fmt, ...);
  * it, otherwise only when the stream is a terminal. */
 int ko_cli_show_progress(FILE *err, int forced, int quiet);
 
+/* KO_EXIT_USAGE with a message when file `path` (given with option
+ * `what`) is the problem file being read, which it would overwrite; else
+ * KO_EXIT_OK.  NULL path: KO_EXIT_OK. */
+int ko_cli_refuse_problem_output(FILE *err, const char *cmd,
+                                 const char *problem, const char *what,
+                                 const char *path);
+
 /* A note on err (unless quiet) when threads (0 = the default) is more
  * than the processors this process may use: the extra threads only share
  * them. */

@@ -128,6 +128,11 @@ int ko_cmd_evaluate(int argc, char *const *argv, FILE *out, FILE *err)
     const char *problem = c.problem, *output = c.output;
     const char *const *sets = c.sets;
     const size_t nsets = c.nsets;
+    if ((rc = ko_cli_refuse_problem_output(err, "evaluate", problem, "-o",
+                                           output)) != KO_EXIT_OK ||
+        (rc = ko_cli_refuse_problem_output(err, "evaluate", problem, "--curves",
+                                           curves)) != KO_EXIT_OK)
+        return rc;
 
     /* Design-variable --set values go to the design vector; the others
      * override the problem file.  The problem is read first without the

@@ -38,6 +38,11 @@ int ko_cmd_sweep(int argc, char *const *argv, FILE *out, FILE *err)
     const int quiet = c.quiet;
     if (output && strcmp(output, "-") == 0)
         output = NULL; /* standard output */
+    if ((rc = ko_cli_refuse_problem_output(err, "sweep", problem, "-o",
+                                           output)) != KO_EXIT_OK ||
+        (rc = ko_cli_refuse_problem_output(err, "sweep", problem, "--plot",
+                                           plot)) != KO_EXIT_OK)
+        return rc;
 
     char msg[1024] = "";
     ko_problem *p = NULL;
