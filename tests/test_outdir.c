@@ -454,7 +454,10 @@ outputs_after_a_stop_and_resume_are_an_uninterrupted_runs(void **state)
                            "--threads", "2", "-q", NULL);
     assert_int_equal(r.status, 0);
     cli_free(&r);
-    static const int sigs[] = {SIGINT, SIGTERM};
+    /* the outputs are refreshed often here, so that a stop finds
+     * curves/ of an earlier front to clean up */
+    setenv("KNEEOPT_REFRESH_SECONDS", "0.05", 1);
+    static const int sigs[] = {SIGINT, SIGTERM, SIGKILL};
     for (size_t k = 0; k < sizeof sigs / sizeof sigs[0]; k++) {
         snprintf(dir, sizeof dir, "%s/stopped%zu", tmpdir, k);
         const char *a[] = {"optimize", DESIGN,      "-o", dir,  "--budget",
@@ -465,7 +468,7 @@ outputs_after_a_stop_and_resume_are_an_uninterrupted_runs(void **state)
         int rc = wait_exit(pid);
         if (rc == 0)
             continue; /* finished before the signal: nothing to check */
-        assert_int_equal(rc, 130);
+        assert_int_equal(rc, sigs[k] == SIGKILL ? 128 + SIGKILL : 130);
         r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "3000",
                     "--threads", "2", "-q", "--resume", NULL);
         assert_int_equal(r.status, 0);
@@ -480,6 +483,7 @@ outputs_after_a_stop_and_resume_are_an_uninterrupted_runs(void **state)
         assert_int_equal(count_files(sub), nw);
         assert_int_equal(same_in(whole, dir, "curves"), 0);
     }
+    unsetenv("KNEEOPT_REFRESH_SECONDS");
 }
 
 int main(void)
