@@ -778,6 +778,13 @@ static int write_front(run *r, ko_design_ws *ws)
             ko_csv_field_num(&c, e.cons[j], 0);
         ko_csv_field_str(&c, r->o->curves ? cname : "");
         ko_csv_row_end(&c);
+        struct stat sb;
+        /* a design's curves depend on the design only, and a file that
+         * exists was written whole (atomically) by this run: the refresh
+         * writes only the designs new on the front */
+        if (r->o->curves && lstat(dpath(r, cname), &sb) == 0 &&
+            S_ISREG(sb.st_mode))
+            continue;
         if (r->o->curves) {
             ko_afile *cf;
             st = ko_afile_open(dpath(r, cname), &cf, r->err, r->errlen);
@@ -1108,7 +1115,7 @@ static int search_locked(ko_problem *p, const ko_search_opts *o,
     /* the outputs so far, every refresh seconds, between batches: the
      * evaluator never waits for them.  A refresh re-evaluates the front
      * (as the final write does), so with a large front it is spaced out
-     * to at most a tenth of the run's time. */
+     * to at most a twentieth of the run's time. */
     double refresh = o->refresh_seconds > 0 ? o->refresh_seconds : 60.0,
            refresh_cost = 0.0;
     int finished = 0;
@@ -1160,7 +1167,7 @@ static int search_locked(ko_problem *p, const ko_search_opts *o,
             o->progress(o->progress_ctx, &pr);
         }
         double now = ko_now();
-        if (now - last_refresh >= fmax(refresh, 10.0 * refresh_cost) &&
+        if (now - last_refresh >= fmax(refresh, 20.0 * refresh_cost) &&
             !(o->stop && *o->stop)) {
             if ((st = write_front(r, ws)) != KO_OK ||
                 (st = write_run_json(r, "running", now - t0, hypervolume(r))) !=
