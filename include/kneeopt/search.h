@@ -109,8 +109,17 @@ int ko_search_algorithm_check(const char *name);
  * Runs a design-space search and writes into opts->dir (atomically):
  * pareto.csv, evaluations.csv, run.json, front.svg and curves/ (see
  * `kneeopt optimize --help`), with evaluations.log as the append-only
-  * record that --resume continues from.  Returns KO_OK (also when
- * stopped), or a status with a message in err.
+  * record that --resume continues from.  While it runs those outputs are
+ * rewritten about every opts->refresh_seconds, between batches.
+ *
+ * One run per directory: the run holds an exclusive lock on
+ * DIR/.kneeopt.lock (flock) from start to end; another process holding it
+ * gives KO_ERR_INPUT naming its process id.  A directory holding any
+ * output of an earlier run is refused (KO_ERR_INPUT) unless opts->resume
+ * continues it or opts->force replaces it; temporary files a killed run
+ * left are removed; the problem file is never one of the outputs.
+ *
+ * Returns KO_OK (also when stopped), or a status with a message in err.
  *
  * Threads: a search uses opts->threads OpenMP threads of its own.  Never
  * run two searches with algorithm "ipopt" at once in one process:
