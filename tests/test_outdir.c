@@ -16,19 +16,14 @@
 #include <cmocka.h>
 
 #include <dirent.h>
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <time.h>
 
 #include "support/cli_run.h"
+#include "support/spawn_run.h"
 
 #define DESIGN KO_SOURCE_DIR "/problems/hinge_design.yaml"
 #define STUDY KO_SOURCE_DIR "/problems/thesis_hinge_ap.yaml"
-
-extern char **environ;
 
 static char tmpdir[256];
 
@@ -43,41 +38,6 @@ static int teardown(void **state)
 {
     (void)state;
     return remove_tmpdir(tmpdir);
-}
-
-/* Starts the real executable with argv (NULL-terminated, argv[0] the
- * command), its standard error into errfile (or /dev/null). */
-static pid_t spawn_kneeopt(const char *const *args, const char *errfile)
-{
-    const char *argv[40] = {KO_KNEEOPT_EXE};
-    int n = 1;
-    while (*args && n < 39)
-        argv[n++] = *args++;
-    argv[n] = NULL;
-    pid_t pid;
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 2, errfile ? errfile : "/dev/null",
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    int rc = posix_spawn(&pid, KO_KNEEOPT_EXE, &fa, NULL, (char *const *)argv,
-                         environ);
-    posix_spawn_file_actions_destroy(&fa);
-    assert_int_equal(rc, 0);
-    return pid;
-}
-
-static int wait_exit(pid_t pid)
-{
-    int status;
-    assert_int_equal(waitpid(pid, &status, 0), pid);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
-static char *read_in(const char *dir, const char *name)
-{
-    char p[600];
-    snprintf(p, sizeof p, "%s/%s", dir, name);
-    return slurp_file(p);
 }
 
 static int exists_in(const char *dir, const char *name)
@@ -421,15 +381,6 @@ static void study_writes_only_into_an_empty_or_its_own_directory(void **state)
     free(t);
     free(t2);
     free(text);
-}
-
-/* 0 if files `name` in dirs a and b are the same (diff -r for folders) */
-static int same_in(const char *a, const char *b, const char *name)
-{
-    char cmd[1400];
-    snprintf(cmd, sizeof cmd, "diff -r '%s/%s' '%s/%s' >/dev/null 2>&1", a,
-             name, b, name);
-    return system(cmd);
 }
 
 static int count_files(const char *dir)

@@ -17,19 +17,14 @@
 #include <stdint.h>
 #include <cmocka.h>
 
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <time.h>
 
 #include "support/cli_run.h"
+#include "support/spawn_run.h"
 
 #define DESIGN KO_SOURCE_DIR "/problems/hinge_design.yaml"
 #define STUDY KO_SOURCE_DIR "/problems/thesis_hinge_ap.yaml"
-
-extern char **environ;
 
 static char tmpdir[256];
 
@@ -47,39 +42,6 @@ static int teardown(void **state)
 {
     (void)state;
     return remove_tmpdir(tmpdir);
-}
-
-static pid_t spawn_kneeopt(const char *const *args, const char *errfile)
-{
-    const char *argv[40] = {KO_KNEEOPT_EXE};
-    int n = 1;
-    while (*args && n < 39)
-        argv[n++] = *args++;
-    argv[n] = NULL;
-    pid_t pid;
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 2, errfile ? errfile : "/dev/null",
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    int rc = posix_spawn(&pid, KO_KNEEOPT_EXE, &fa, NULL, (char *const *)argv,
-                         environ);
-    posix_spawn_file_actions_destroy(&fa);
-    assert_int_equal(rc, 0);
-    return pid;
-}
-
-static int wait_exit(pid_t pid)
-{
-    int status;
-    assert_int_equal(waitpid(pid, &status, 0), pid);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
-static char *read_in(const char *dir, const char *name)
-{
-    char p[600];
-    snprintf(p, sizeof p, "%s/%s", dir, name);
-    return slurp_file(p);
 }
 
 /* The number after "key": in a JSON text, or -1 (absent or null). */
@@ -339,14 +301,6 @@ static void progress_quiet_threads_and_study_progress_lines(void **state)
     r = cli_run("study", STUDY, "-o", dir, "--threads", "4096", "-q", NULL);
     assert_null(strstr(r.err, "note:"));
     cli_free(&r);
-}
-
-static int same_in(const char *a, const char *b, const char *name)
-{
-    char cmd[1400];
-    snprintf(cmd, sizeof cmd, "diff -r '%s/%s' '%s/%s' >/dev/null 2>&1", a,
-             name, b, name);
-    return system(cmd);
 }
 
 static void assert_same_run(const char *a, const char *b)
