@@ -645,9 +645,17 @@ static const char *const run_outputs[] = {"evaluations.log", "evaluations.csv",
                                           "front.svg",       "curves"};
 enum { NRUN_OUTPUTS = sizeof run_outputs / sizeof run_outputs[0] };
 
-/* Empties curves/ of the design files a search writes there; with rmdir
- * also removes the folder (then empty, unless the user put files in it). */
-static void remove_curves(const char *dir, int rm)
+static int cmp_u64(const void *a, const void *b)
+{
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return (x > y) - (x < y);
+}
+
+/* Removes dir/curves/design_N.csv for every N not in keep[0..nkeep-1]
+ * (sorted; NULL keeps none); with rm also the folder (then empty, unless
+ * the user put files of their own in it). */
+static void remove_curves_but(const char *dir, const uint64_t *keep,
+                              size_t nkeep, int rm)
 {
     char sub[1100];
     snprintf(sub, sizeof sub, "%s/curves", dir);
@@ -656,11 +664,15 @@ static void remove_curves(const char *dir, int rm)
     while (d && (e = readdir(d)) != NULL) {
         unsigned long long id;
         char tail[8], path[1400];
-        if (sscanf(e->d_name, "design_%llu%7s", &id, tail) == 2 &&
-            !strcmp(tail, ".csv")) {
-            snprintf(path, sizeof path, "%s/%s", sub, e->d_name);
-            unlink(path);
-        }
+        uint64_t key;
+        if (sscanf(e->d_name, "design_%llu%7s", &id, tail) != 2 ||
+            strcmp(tail, ".csv") != 0)
+            continue;
+        key = id;
+        if (keep && bsearch(&key, keep, nkeep, sizeof *keep, cmp_u64))
+            continue;
+        snprintf(path, sizeof path, "%s/%s", sub, e->d_name);
+        unlink(path);
     }
     if (d)
         closedir(d);
@@ -668,23 +680,16 @@ static void remove_curves(const char *dir, int rm)
         rmdir(sub);
 }
 
-static int cmp_u64(const void *a, const void *b)
-{
-    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
-    return (x > y) - (x < y);
-}
-
 /* Removes curves/design_N.csv of every N not on the front now (all of
  * them, and curves/ itself, when curves are not written). */
 static void prune_curves(run *r)
 {
     if (!r->o->curves) {
-        remove_curves(r->dir, 1);
+        remove_curves_but(r->dir, NULL, 0, 1);
         return;
     }
     size_t n = ko_archive_size(r->archive);
     uint64_t *ids = malloc((n + 1) * sizeof *ids);
-    char sub[1100];
     if (!ids)
         return;
     for (size_t k = 0; k < n; k++) {
@@ -692,23 +697,7 @@ static void prune_curves(run *r)
         ko_archive_get(r->archive, k, &f, &ids[k]);
     }
     qsort(ids, n, sizeof *ids, cmp_u64);
-    snprintf(sub, sizeof sub, "%s/curves", r->dir);
-    DIR *dd = opendir(sub);
-    struct dirent *e;
-    while (dd && (e = readdir(dd)) != NULL) {
-        unsigned long long id;
-        char tail[8], path[1400];
-        if (sscanf(e->d_name, "design_%llu%7s", &id, tail) != 2 ||
-            strcmp(tail, ".csv") != 0)
-            continue;
-        uint64_t key = id;
-        if (bsearch(&key, ids, n, sizeof *ids, cmp_u64))
-            continue;
-        snprintf(path, sizeof path, "%s/%s", sub, e->d_name);
-        unlink(path);
-    }
-    if (dd)
-        closedir(dd);
+    remove_curves_but(r->dir, ids, n, 0);
     free(ids);
 }
 
@@ -915,7 +904,7 @@ static int claim_dir(const ko_problem *p, const ko_search_opts *o, char *err,
             return KO_ERR_INPUT;
         }
         if (!strcmp(run_outputs[i], "curves"))
-            remove_curves(o->dir, 1);
+            remove_curves_but(o->dir, NULL, 0, 1);
         else if (unlink(path) != 0) {
             snprintf(err, errlen, "--force: cannot remove %s: %s", path,
                      strerror(errno));
