@@ -287,7 +287,16 @@ static void progress_quiet_threads_and_study_progress_lines(void **state)
     r = cli_run("study", STUDY, "-o", dir, "--progress", "--quiet", NULL);
     assert_int_equal(r.status, 2);
     cli_free(&r);
-    /* progress into a file: whole lines */
+    /* progress into a file: whole lines, for a search too */
+    char sdir[320];
+    snprintf(sdir, sizeof sdir, "%s/small_search", tmpdir);
+    r = cli_run("optimize", DESIGN, "-o", sdir, "--budget", "64", "--progress",
+                NULL);
+    assert_int_equal(r.status, 0);
+    assert_non_null(strstr(r.err, "kneeopt: 64/64 designs"));
+    assert_null(strchr(r.err, '\r'));
+    cli_free(&r);
+
     r = cli_run("study", STUDY, "-o", dir, "--progress", NULL);
     assert_int_equal(r.status, 0);
     assert_non_null(strstr(r.err, "kneeopt: case 7/7"));
