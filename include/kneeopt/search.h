@@ -73,10 +73,15 @@ typedef struct ko_search_opts {
     int threads;                 /* 0 = OpenMP default */
     uint64_t seed;               /* sampler seed (LHS, Sobol shift) */
     int resume;                  /* continue the run found in dir */
+    int force;                   /* replace the outputs of an earlier run
+                                    in dir (else such a dir is refused) */
     const char *dir;             /* output directory */
     int curves;                  /* write the Pareto designs' curves */
     const char *command;         /* the command line, for run.json */
     volatile sig_atomic_t *stop; /* set asynchronously to stop cleanly */
+    double refresh_seconds;      /* pareto.csv, front.svg, curves/ and
+                                    run.json rewritten about this often
+                                    while running (0 = 60 s) */
     ko_search_progress_fn progress;
     void *progress_ctx;
 } ko_search_opts;
@@ -90,6 +95,8 @@ typedef struct ko_search_result {
     double seconds;         /* wall time of this process */
     int interrupted;        /* 1 if stopped before the budget */
     uint64_t resumed_from;  /* designs found in the log on --resume */
+    uint64_t infeasible[KO_DREASON_COUNT]; /* infeasible designs by
+                                              reason (ko_dreason_token) */
 } ko_search_result;
 
 /* The valid --algorithm names, comma-separated, for messages and help. */
@@ -102,8 +109,17 @@ int ko_search_algorithm_check(const char *name);
  * Runs a design-space search and writes into opts->dir (atomically):
  * pareto.csv, evaluations.csv, run.json, front.svg and curves/ (see
  * `kneeopt optimize --help`), with evaluations.log as the append-only
-  * record that --resume continues from.  Returns KO_OK (also when
- * stopped), or a status with a message in err.
+  * record that --resume continues from.  While it runs those outputs are
+ * rewritten about every opts->refresh_seconds, between batches.
+ *
+ * One run per directory: the run holds an exclusive lock on
+ * DIR/.kneeopt.lock (flock) from start to end; another process holding it
+ * gives KO_ERR_INPUT naming its process id.  A directory holding any
+ * output of an earlier run is refused (KO_ERR_INPUT) unless opts->resume
+ * continues it or opts->force replaces it; temporary files a killed run
+ * left are removed; the problem file is never one of the outputs.
+ *
+ * Returns KO_OK (also when stopped), or a status with a message in err.
  *
  * Threads: a search uses opts->threads OpenMP threads of its own.  Never
  * run two searches with algorithm "ipopt" at once in one process:

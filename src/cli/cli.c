@@ -1,11 +1,13 @@
 /* cli.c - command dispatch, help, version and the option parser. */
 #include "cli/cli.h"
+#include "io/outdir.h"
 #include "kneeopt/design.h"
 #include "kneeopt/model.h"
 #include "kneeopt/problem.h"
 #include "kneeopt/status.h"
 #include "kneeopt/version.h"
 
+#include <omp.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -34,10 +36,11 @@ static const char usage_main[] =
     "  --version          print the version\n"
     "\n"
     "Exit status: 0 success; 1 the run finished but frames or cases failed\n"
-    "or the design is infeasible (all output is still written, failures\n"
-    "flagged), or an I/O failure; 2 a usage error or an invalid problem\n"
-    "file; 130 a search stopped by Ctrl-C (outputs written, --resume\n"
-    "continues).\n"
+    "or the design is infeasible, or a search found no feasible design (all\n"
+    "output is still written, failures flagged), or an I/O failure; 2 a\n"
+    "usage error, an invalid problem file or an output directory in use or\n"
+    "holding another run; 130 a search stopped by Ctrl-C, SIGTERM or SIGHUP\n"
+    "(outputs written, --resume continues).\n"
     "\n"
     "Examples:\n"
     "  kneeopt sweep problems/hinged_thesis.yaml --set hinge.x=2.69853 -o "
@@ -98,8 +101,8 @@ static const char usage_evaluate[] =
 static const char usage_optimize[] =
     "Usage: kneeopt optimize DESIGN_PROBLEM -o DIR [--algorithm NAME]\n"
     "         [--budget N] [--opt KEY=VALUE]... [--threads N] [--seed S]\n"
-    "         [--resume] [--no-curves] [--set KEY=VALUE]... [--progress | "
-    "--quiet]\n"
+    "         [--resume | --force] [--no-curves] [--set KEY=VALUE]...\n"
+    "         [--progress | --quiet]\n"
     "\n"
     "Searches the design space of a design problem for its Pareto front:\n"
     "the feasible designs that no other beats on all objectives.  Either\n"
@@ -117,9 +120,12 @@ static const char usage_optimize[] =
     "                    reason\n"
     "  evaluations.log   the append-only record --resume continues from\n"
     "                    (an optimizer's rounds end with '# round' lines)\n"
-    "  run.json          problem, hash, options, counts (and how many were\n"
-    "                    resumed from the log), wall time of this process,\n"
-    "                    hypervolume and its reference point, version; for\n"
+    "  run.json          status (running, interrupted, complete), process\n"
+    "                    id and time of writing, problem, hash, options,\n"
+    "                    counts (and how many were resumed from the log),\n"
+    "                    infeasible designs per reason, wall time, rate and\n"
+    "                    time left of this process, hypervolume and its\n"
+    "                    reference point, version; for\n"
     "                    an optimizer also the subproblems solved, gradients\n"
     "                    computed and the subproblems' exit codes\n"
     "  front.svg         the front in its first two objectives, a sample of\n"
@@ -130,9 +136,21 @@ static const char usage_optimize[] =
     "`kneeopt evaluate DESIGN_PROBLEM --set KEY=VALUE...`.  Results are\n"
     "identical for any thread count, and a resumed run ends as an\n"
     "uninterrupted one (an optimizer's interrupted round starts again).\n"
-    "Ctrl-C (or SIGTERM) stops after the current batch (an optimizer's round\n"
-    "in progress is dropped, and solved again by --resume), writes the front\n"
-    "so far (exit status 130) and prints the command that continues.\n"
+    "While it runs, pareto.csv, front.svg, curves/ and run.json are\n"
+    "rewritten about once a minute (between batches; KNEEOPT_REFRESH_SECONDS\n"
+    "sets another interval), so a night can be watched.\n"
+    "Ctrl-C, SIGTERM or SIGHUP (a dropped terminal) stops after the current\n"
+    "batch (an optimizer's round in progress is dropped, and solved again by\n"
+    "--resume), writes the front so far (exit status 130) and prints the\n"
+    "command that continues, with every option the run's fingerprint checks\n"
+    "(--algorithm, --budget, --seed; --opt and --set as given).  After a\n"
+    "kill -9 run.json still says running; the next run into DIR marks it\n"
+    "interrupted.  The summary counts the infeasible designs by reason; a\n"
+    "search without a feasible design says so and exits with status 1.\n"
+    "One run at a time per DIR: a run holds DIR/.kneeopt.lock while it\n"
+    "lasts, and a second run (or a --resume of a live one) stops with exit\n"
+    "status 2 naming the process that holds it.  Temporary files a killed\n"
+    "run left (NAME.tmp.XXXXXX) are removed when the next run starts.\n"
     "\n"
     "Options:\n"
     "  -o, --output DIR   output directory (created if missing); required\n"
@@ -170,7 +188,12 @@ static const char usage_optimize[] =
     "  --resume           continue the run in DIR (same problem and options;\n"
     "                     comments and formatting of the problem file may\n"
     "                     differ)\n"
-    "  --no-curves        do not write curves/\n"
+    "  --force            replace the outputs of an earlier run in DIR (its\n"
+    "                     log, pareto.csv, run.json, front.svg, curves/);\n"
+    "                     without --resume or --force a DIR holding any of\n"
+    "                     them is refused.  Other files in DIR are kept\n"
+    "  --no-curves        do not write curves/ (and remove the design files\n"
+    "                     an earlier write of this run left there)\n"
     "  --set KEY=VALUE    override a scalar of the problem file (repeatable)\n"
     "  --progress         progress on standard error even when it is not a\n"
     "                     terminal (a line every 10 s)\n"
@@ -193,7 +216,10 @@ static const char usage_study[] =
     "                per case, the nominal case drawn thicker\n"
     "Results are identical for any thread count.  Every frame of every\n"
     "case is kept in memory, at most 2 GiB (some 7 million frames); a\n"
-    "larger study is refused before it starts.\n"
+    "larger study is refused before it starts.  DIR must be empty or an\n"
+    "earlier study's (then its files this study does not write, such as\n"
+    "case files beyond its cases, are removed, and other files are kept);\n"
+    "one run at a time per DIR, as for `kneeopt optimize`.\n"
     "\n"
     "Options:\n"
     "  -o, --output DIR   output directory (created if missing); required\n"
@@ -329,6 +355,30 @@ int ko_cli_load(FILE *err, const char *path, const char *const *sets,
         return KO_EXIT_USAGE;
     }
     return KO_EXIT_OK;
+}
+
+int ko_cli_refuse_problem_output(FILE *err, const char *cmd,
+                                 const char *problem, const char *what,
+                                 const char *path)
+{
+    if (!path || !ko_same_file(path, problem))
+        return KO_EXIT_OK;
+    return ko_cli_usage_error(err, cmd,
+                              "%s %s is the problem file being read: it "
+                              "would be overwritten; choose another file",
+                              what, path);
+}
+
+void ko_cli_note_threads(FILE *err, int threads, int quiet)
+{
+    int cores = omp_get_num_procs();
+    if (quiet || threads <= cores)
+        return;
+    fprintf(err,
+            "kneeopt: note: --threads %d is more than the %d cores this "
+            "process may use: the extra threads only share them (the results "
+            "are the same, the run is not faster)\n",
+            threads, cores);
 }
 
 int ko_cli_show_progress(FILE *err, int forced, int quiet)

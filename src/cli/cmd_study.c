@@ -1,6 +1,7 @@
 /* cmd_study.c - `kneeopt study`: a sensitivity study to a directory. */
 #include "cli/cli.h"
 #include "io/atomic.h"
+#include "io/outdir.h"
 #include "io/study_out.h"
 #include "kneeopt/problem.h"
 #include "kneeopt/status.h"
@@ -10,20 +11,27 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 typedef struct progress {
     FILE *err;
     double t0;
+    int tty;     /* a terminal: one line rewritten in place */
+    double last; /* when the last line was written (not a terminal) */
 } progress;
 
 static void on_progress(void *ctx, size_t done, size_t total)
 {
     progress *p = ctx;
-    double dt = ko_now() - p->t0;
+    double now = ko_now(), dt = now - p->t0;
     double left = done ? dt * (double)(total - done) / (double)done : 0.0;
-    fprintf(p->err, "\rkneeopt: case %zu/%zu, %.1f s elapsed, ~%.0f s left ",
-            done, total, dt, left);
-    if (done == total)
+    /* a log file gets whole lines, no carriage returns, one every 10 s */
+    if (!p->tty && done != total && now - p->last < 10.0)
+        return;
+    p->last = now;
+    fprintf(p->err, "%skneeopt: case %zu/%zu, %.1f s elapsed, ~%.0f s left%s",
+            p->tty ? "\r" : "", done, total, dt, left, p->tty ? " " : "\n");
+    if (p->tty && done == total)
         fputc('\n', p->err);
     fflush(p->err);
 }
@@ -60,12 +68,18 @@ int ko_cmd_study(int argc, char *const *argv, FILE *out, FILE *err)
     int rc = ko_cli_common_check(&c, 1, "output directory", err);
     if (rc != KO_EXIT_OK)
         return rc;
+    if (force_progress && c.quiet)
+        return ko_cli_usage_error(err, "study",
+                                  "--progress and --quiet contradict each "
+                                  "other: give one of them");
+    ko_cli_note_threads(err, threads, c.quiet);
     const char *problem = c.problem, *dir = c.output;
     const int quiet = c.quiet;
 
     char msg[1024];
     ko_problem *p = NULL;
     ko_study_result *r = NULL;
+    ko_outdir_lock *lock = NULL;
     int st;
 
     if ((rc = ko_cli_load(err, problem, c.sets, c.nsets, 0, &p)) != KO_EXIT_OK)
@@ -101,7 +115,15 @@ int ko_cmd_study(int argc, char *const *argv, FILE *out, FILE *err)
         fprintf(err, "kneeopt: error: %s\n", msg);
         goto done;
     }
-    progress pr = {err, ko_now()};
+    /* one run per directory, held until the last file is written */
+    if ((st = ko_outdir_lock_take(dir, &lock, msg, sizeof msg)) == KO_OK)
+        st = ko_study_claim_dir(p, dir, msg, sizeof msg);
+    if (st != KO_OK) {
+        fprintf(err, "kneeopt: error: %s\n", msg);
+        rc = st == KO_ERR_INPUT ? KO_EXIT_USAGE : KO_EXIT_FAILURE;
+        goto done;
+    }
+    progress pr = {err, ko_now(), isatty(fileno(err)), 0.0};
     int show = ko_cli_show_progress(err, force_progress, quiet);
     st = ko_study_run(p, threads, show ? on_progress : NULL, &pr, &r);
     if (st != KO_OK) {
@@ -137,6 +159,7 @@ int ko_cmd_study(int argc, char *const *argv, FILE *out, FILE *err)
                 r->ncases, r->nframes, ko_now() - pr.t0, dir);
     rc = (bad || notrun) ? KO_EXIT_FAILURE : KO_EXIT_OK;
 done:
+    ko_outdir_lock_release(lock);
     ko_study_result_destroy(r);
     ko_problem_destroy(p);
     return rc;

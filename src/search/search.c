@@ -22,21 +22,25 @@
 #include "kneeopt/status.h"
 #include "kneeopt/version.h"
 #include "io/atomic.h"
+#include "io/outdir.h"
 #include "io/csv.h"
 #include "io/json.h"
 #include "io/frames.h"
 #include "plot/svgplot.h"
 #include "io/clock.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
 #define LOG_MAGIC "# kneeopt evaluation log v1"
+enum { SAMPLE_MAX = 4000 }; /* front.svg's feasible designs drawn */
 
 typedef struct run {
     ko_problem *p;
@@ -54,6 +58,18 @@ typedef struct run {
     double ref_min[KO_MAX_OBJ]; /* reference point, minimisation space */
     uint64_t total, done, feasible;
     uint64_t resumed_from; /* designs read back from the log */
+    /* front.svg's sample of the feasible designs (first two objectives),
+     * kept here rather than read back from the log at the end: every
+     * stride-th feasible design in order; when it fills, every other one
+     * is dropped and the stride doubles.  It depends only on the order of
+     * the designs, so a resumed run (whose replay takes the logged ones
+     * in order) draws the same sample as an uninterrupted one. */
+    double *sample; /* SAMPLE_MAX pairs */
+    size_t nsample;
+    uint64_t sample_stride, feasible_seen;
+    uint64_t infeasible[KO_DREASON_COUNT]; /* designs per ko_dreason */
+    double t0;           /* ko_now() at the start of this process */
+    uint64_t start_done; /* r->done when the loop started */
     char *dir;
     char path[1024];
     char *err;
@@ -104,12 +120,18 @@ static int remember(run *r, const double *v)
 
 static void fingerprint(const run *r, char *buf, size_t len)
 {
+    /* a budget that does not change the designs (Sobol) is left out, so
+     * that --resume --budget N can extend the run */
+    char budget[48] = "";
+    if (!r->pc->extendable || !r->pc->extendable(r->prop))
+        snprintf(budget, sizeof budget, "budget=%llu ",
+                 (unsigned long long)r->o->budget);
     int n = snprintf(buf, len,
                      "%s problem_hash=%016llx algorithm=%s seed=%llu "
-                     "budget=%llu nvars=%d nobj=%d",
+                     "%snvars=%d nobj=%d",
                      LOG_MAGIC, r->p->hash, r->pc->name(r->prop),
-                     (unsigned long long)r->o->seed,
-                     (unsigned long long)r->o->budget, r->d->nvars, r->d->nobj);
+                     (unsigned long long)r->o->seed, budget, r->d->nvars,
+                     r->d->nobj);
     /* the options change the designs proposed: they are part of it, in a
      * canonical form (the last of a key, keys in order, numbers as
      * numbers), so that a resume may give them in another order or
@@ -231,13 +253,39 @@ static int split_fields(char *line, char **fields, int max)
     return n;
 }
 
+/* A feasible design into front.svg's sample (see run.sample). */
+static void sample_add(run *r, const double *obj)
+{
+    if (!r->sample || r->d->nobj < 2)
+        return;
+    if (r->feasible_seen++ % r->sample_stride != 0)
+        return;
+    if (r->nsample == SAMPLE_MAX) {
+        for (size_t k = 0; 2 * k < SAMPLE_MAX; k++) {
+            r->sample[2 * k] = r->sample[4 * k];
+            r->sample[2 * k + 1] = r->sample[4 * k + 1];
+        }
+        r->nsample = SAMPLE_MAX / 2;
+        r->sample_stride *= 2;
+        if ((r->feasible_seen - 1) % r->sample_stride != 0)
+            return;
+    }
+    r->sample[2 * r->nsample] = obj[0];
+    r->sample[2 * r->nsample + 1] = obj[1];
+    r->nsample++;
+}
+
 /* Takes a design into the run: remembered, counted, archived. */
-static int take(run *r, const double *v, int feasible, const double *obj)
+static int take(run *r, const double *v, int feasible, int reason,
+                const double *obj)
 {
     int st = remember(r, v);
     if (st == KO_OK && feasible) {
         st = archive_add(r, r->done, obj);
         r->feasible++;
+        sample_add(r, obj);
+    } else if (st == KO_OK && reason > 0 && reason < KO_DREASON_COUNT) {
+        r->infeasible[reason]++;
     }
     if (st == KO_OK)
         r->done++;
@@ -248,6 +296,7 @@ static int take(run *r, const double *v, int feasible, const double *obj)
 typedef struct logged {
     double v[KO_MAX_DVARS];
     int feasible;
+    int reason; /* ko_dreason, for the counts per reason */
     double obj[KO_MAX_OBJ];
 } logged;
 
@@ -285,8 +334,14 @@ static int resume_log(run *r)
                 snprintf(r->err, r->errlen,
                          "--resume: %s:1: the log was "
                          "written for another problem or other options\n"
-                         "  log:  %s\n  this: %s",
-                         path, line, want);
+                         "  log:  %s\n  this: %s%s",
+                         path, line, want,
+                         strstr(line, " budget=")
+                             ? "\n(a grid's or Latin hypercube's designs "
+                               "depend on --budget: resume it with its "
+                               "own; a sobol run may be extended with a "
+                               "larger one)"
+                             : "");
                 st = KO_ERR_INPUT;
                 break;
             }
@@ -317,7 +372,8 @@ static int resume_log(run *r)
                 continue;
             uint64_t claimed = 0;
             for (size_t k = 0; k < npend && st == KO_OK; k++)
-                st = take(r, pend[k].v, pend[k].feasible, pend[k].obj);
+                st = take(r, pend[k].v, pend[k].feasible, pend[k].reason,
+                          pend[k].obj);
             for (size_t k = 0; k < nmarks && st == KO_OK; k++)
                 if ((st = r->pc->restore(r->prop, marks[k], &claimed)) != KO_OK)
                     snprintf(r->err, r->errlen,
@@ -363,6 +419,15 @@ static int resume_log(run *r)
             /* a sampler's design must be its point: a guard against a
              * log from another sequence */
             double v[KO_MAX_DVARS];
+            if (r->pc->design_at && idx >= r->total) {
+                snprintf(r->err, r->errlen,
+                         "--resume: %s:%d: the log holds design %llu, more "
+                         "than --budget %llu: give a budget of at least the "
+                         "designs logged (a run is extended, never cut)",
+                         path, lineno, idx, (unsigned long long)r->o->budget);
+                st = KO_ERR_INPUT;
+                break;
+            }
             if (r->pc->design_at) {
                 if (design_point(r, idx, v) != KO_OK ||
                     memcmp(v, row.v, (size_t)r->d->nvars * sizeof *v)) {
@@ -375,6 +440,10 @@ static int resume_log(run *r)
                 }
             }
             row.feasible = strcmp(fld[1 + r->d->nvars], "1") == 0;
+            row.reason = KO_DREASON_COUNT; /* a token not known: no count */
+            for (int k = 0; k < KO_DREASON_COUNT; k++)
+                if (!strcmp(fld[2 + r->d->nvars], ko_dreason_token(k)))
+                    row.reason = k;
             for (int j = 0; j < r->d->nobj; j++)
                 row.obj[j] =
                     row.feasible ? strtod(fld[3 + r->d->nvars + j], NULL) : 0;
@@ -391,7 +460,8 @@ static int resume_log(run *r)
                 pend[npend++] = row;
                 continue; /* good_end stays at the last marker */
             }
-            if ((st = take(r, row.v, row.feasible, row.obj)) != KO_OK)
+            if ((st = take(r, row.v, row.feasible, row.reason, row.obj)) !=
+                KO_OK)
                 break;
         }
         good_end = ftell(f);
@@ -428,6 +498,16 @@ static int write_run_json(run *r, const char *status, double seconds, double hv)
     ko_json_str(f, KO_VERSION_STRING);
     fprintf(f, ",\n  \"status\": ");
     ko_json_str(f, status);
+    /* who writes, and when: a reader can tell a live run from one that
+     * was killed before it could say so (the next run marks that one
+     * interrupted: mark_stale_running) */
+    char when[32] = "";
+    time_t now = time(NULL);
+    struct tm tm;
+    if (gmtime_r(&now, &tm))
+        strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    fprintf(f, ",\n  \"pid\": %ld,\n  \"updated\": ", (long)getpid());
+    ko_json_str(f, when);
     fprintf(f, ",\n  \"problem\": ");
     ko_json_str(f, r->p->path);
     fprintf(f,
@@ -447,13 +527,31 @@ static int write_run_json(run *r, const char *status, double seconds, double hv)
             "  \"budget\": %llu,\n  \"planned\": %llu,\n  \"seed\": "
             "%llu,\n  \"threads\": %d,\n  \"evaluations\": %llu,\n  "
             "\"feasible\": %llu,\n  \"front_size\": %zu,\n  "
-            "\"resumed_from\": %llu,\n  \"wall_time_s\": %.3f,\n  "
-            "\"variables\": [",
+            "\"resumed_from\": %llu,\n  \"wall_time_s\": %.3f,\n  ",
             (unsigned long long)r->o->budget, (unsigned long long)r->total,
             (unsigned long long)r->o->seed, ko_evaluator_nthreads(r->ev),
             (unsigned long long)r->done, (unsigned long long)r->feasible,
             ko_archive_size(r->archive), (unsigned long long)r->resumed_from,
             seconds);
+    /* designs per second in this process, and the time left at that rate
+     * (for an optimizer at most: it may finish sooner) */
+    double rate = (double)(r->done - r->start_done) / fmax(seconds, 1e-9);
+    fprintf(f, "\"rate_per_s\": ");
+    ko_json_num(f, seconds > 0 ? rate : (double)NAN);
+    fprintf(f, ",\n  \"eta_s\": ");
+    ko_json_num(f, strcmp(status, "running") || !(rate > 0)
+                       ? (double)NAN
+                       : (double)(r->total > r->done ? r->total - r->done : 0) /
+                             rate);
+    fprintf(f, ",\n  \"infeasible\": {");
+    for (int k = 1, first = 1; k < KO_DREASON_COUNT; k++)
+        if (r->infeasible[k]) {
+            fprintf(f, "%s", first ? "" : ", ");
+            ko_json_str(f, ko_dreason_token(k));
+            fprintf(f, ": %llu", (unsigned long long)r->infeasible[k]);
+            first = 0;
+        }
+    fprintf(f, "},\n  \"variables\": [");
     for (int j = 0; j < r->d->nvars; j++) {
         const ko_design_var *v = &r->d->vars[j];
         fprintf(f, "%s\n    {\"key\": ", j ? "," : "");
@@ -539,6 +637,70 @@ static void axis_label(const run *r, int i, char *buf, size_t len)
              o->maximize ? "maximise" : "minimise");
 }
 
+/* The files and folders a search writes into its directory: what makes a
+ * directory "hold a run" (a new run refuses it without --resume or
+ * --force) and what --force removes.  Other files (a README) are kept. */
+static const char *const run_outputs[] = {"evaluations.log", "evaluations.csv",
+                                          "pareto.csv",      "run.json",
+                                          "front.svg",       "curves"};
+enum { NRUN_OUTPUTS = sizeof run_outputs / sizeof run_outputs[0] };
+
+static int cmp_u64(const void *a, const void *b)
+{
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return (x > y) - (x < y);
+}
+
+/* Removes dir/curves/design_N.csv for every N not in keep[0..nkeep-1]
+ * (sorted; NULL keeps none); with rm also the folder (then empty, unless
+ * the user put files of their own in it). */
+static void remove_curves_but(const char *dir, const uint64_t *keep,
+                              size_t nkeep, int rm)
+{
+    char sub[1100];
+    snprintf(sub, sizeof sub, "%s/curves", dir);
+    DIR *d = opendir(sub);
+    struct dirent *e;
+    while (d && (e = readdir(d)) != NULL) {
+        unsigned long long id;
+        char tail[8], path[1400];
+        uint64_t key;
+        if (sscanf(e->d_name, "design_%llu%7s", &id, tail) != 2 ||
+            strcmp(tail, ".csv") != 0)
+            continue;
+        key = id;
+        if (keep && bsearch(&key, keep, nkeep, sizeof *keep, cmp_u64))
+            continue;
+        snprintf(path, sizeof path, "%s/%s", sub, e->d_name);
+        unlink(path);
+    }
+    if (d)
+        closedir(d);
+    if (rm)
+        rmdir(sub);
+}
+
+/* Removes curves/design_N.csv of every N not on the front now (all of
+ * them, and curves/ itself, when curves are not written). */
+static void prune_curves(run *r)
+{
+    if (!r->o->curves) {
+        remove_curves_but(r->dir, NULL, 0, 1);
+        return;
+    }
+    size_t n = ko_archive_size(r->archive);
+    uint64_t *ids = malloc((n + 1) * sizeof *ids);
+    if (!ids)
+        return;
+    for (size_t k = 0; k < n; k++) {
+        const double *f;
+        ko_archive_get(r->archive, k, &f, &ids[k]);
+    }
+    qsort(ids, n, sizeof *ids, cmp_u64);
+    remove_curves_but(r->dir, ids, n, 0);
+    free(ids);
+}
+
 /* pareto.csv, curves/ and front.svg, from the archive's members
  * re-evaluated (evaluation is deterministic: the same numbers). */
 static int write_front(run *r, ko_design_ws *ws)
@@ -605,6 +767,13 @@ static int write_front(run *r, ko_design_ws *ws)
             ko_csv_field_num(&c, e.cons[j], 0);
         ko_csv_field_str(&c, r->o->curves ? cname : "");
         ko_csv_row_end(&c);
+        struct stat sb;
+        /* a design's curves depend on the design only, and a file that
+         * exists was written whole (atomically) by this run: the refresh
+         * writes only the designs new on the front */
+        if (r->o->curves && lstat(dpath(r, cname), &sb) == 0 &&
+            S_ISREG(sb.st_mode))
+            continue;
         if (r->o->curves) {
             ko_afile *cf;
             st = ko_afile_open(dpath(r, cname), &cf, r->err, r->errlen);
@@ -623,33 +792,21 @@ static int write_front(run *r, ko_design_ws *ws)
     }
     st = ko_afile_commit(af, r->err, r->errlen);
 
+    /* curves/ as an uninterrupted run leaves it: the files of designs
+     * that have left the front since an earlier write go */
+    if (st == KO_OK)
+        prune_curves(r);
+
     /* front.svg: the first two objectives; the front, a sample of the
-     * feasible designs from the log, the nominal design */
+     * feasible designs (run.sample), the nominal design */
     if (st == KO_OK && d->nobj >= 2) {
-        enum { MAXS = 4000 };
-        double *sx = malloc(MAXS * sizeof *sx), *sy = malloc(MAXS * sizeof *sy);
-        size_t ns = 0;
-        char logp[1024], *line = NULL;
-        size_t cap = 0;
-        snprintf(logp, sizeof logp, "%s/evaluations.log", r->dir);
-        FILE *in = fopen(logp, "r");
-        uint64_t stride = r->feasible / MAXS + 1, seen = 0;
-        while (sx && sy && in && getline(&line, &cap, in) > 0) {
-            char *fld[KO_MAX_DVARS + KO_MAX_OBJ + KO_MAX_CONS + 8];
-            if (line[0] == '#' || line[0] == 'i')
-                continue;
-            int nf = split_fields(line, fld, (int)(sizeof fld / sizeof fld[0]));
-            if (nf < 3 + d->nvars + 2 || strcmp(fld[1 + d->nvars], "1"))
-                continue;
-            if (seen++ % stride == 0 && ns < MAXS) {
-                sx[ns] = strtod(fld[3 + d->nvars], NULL);
-                sy[ns] = strtod(fld[4 + d->nvars], NULL);
-                ns++;
-            }
+        size_t ns = r->sample ? r->nsample : 0;
+        double *sx = malloc((ns + 1) * sizeof *sx),
+               *sy = malloc((ns + 1) * sizeof *sy);
+        for (size_t k = 0; sx && sy && k < ns; k++) {
+            sx[k] = r->sample[2 * k];
+            sy[k] = r->sample[2 * k + 1];
         }
-        free(line);
-        if (in)
-            fclose(in);
         double nx = r->nominal.obj[0], ny = r->nominal.obj[1];
         ko_plot_series ser[3] = {
             {"feasible designs (sample)", sx, sy, sx && sy ? ns : 0,
@@ -676,14 +833,127 @@ static int write_front(run *r, ko_design_ws *ws)
 
 /* ------------------------------------------------------------ the run */
 
+/* A run.json that says "running" while nobody holds the directory's lock
+ * was left by a run that could not say it stopped (kill -9, a power cut):
+ * it is marked "interrupted", the truth.  Best effort. */
+static void mark_stale_running(const char *dir)
+{
+    static const char running[] = "\"status\": \"running\"";
+    char path[1100];
+    snprintf(path, sizeof path, "%s/run.json", dir);
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return;
+    char *text = malloc(1 << 20);
+    size_t n = text ? fread(text, 1, (1 << 20) - 1, f) : 0;
+    fclose(f);
+    if (!text)
+        return;
+    text[n] = '\0';
+    char *at = strstr(text, running);
+    ko_afile *af;
+    if (at && n < (1 << 20) - 1 && ko_afile_open(path, &af, NULL, 0) == KO_OK) {
+        FILE *o = ko_afile_stream(af);
+        fwrite(text, 1, (size_t)(at - text), o);
+        fputs("\"status\": \"interrupted\"", o);
+        fputs(at + strlen(running), o);
+        ko_afile_commit(af, NULL, 0);
+    }
+    free(text);
+}
+
+/* Called with the directory locked: removes the temporaries of a killed
+ * run, and refuses a directory that holds an earlier run's outputs unless
+ * it is continued (--resume) or replaced (--force).  Never touches the
+ * problem file being read, wherever it sits. */
+static int claim_dir(const ko_problem *p, const ko_search_opts *o, char *err,
+                     size_t errlen)
+{
+    char path[1100], parent[1100];
+    const char *pp = p->path ? p->path : "";
+    const char *slash = strrchr(pp, '/');
+    snprintf(parent, sizeof parent, "%.*s", slash ? (int)(slash - pp) : 1,
+             slash ? pp : ".");
+    snprintf(path, sizeof path, "%s/curves", o->dir);
+    int in_curves = ko_same_file(parent, path);
+    for (int i = 0; i < NRUN_OUTPUTS; i++) {
+        snprintf(path, sizeof path, "%s/%s", o->dir, run_outputs[i]);
+        if (in_curves || ko_same_file(pp, path)) {
+            snprintf(err, errlen,
+                     "%s: the problem file is where this search writes its "
+                     "output (%s); choose another output directory",
+                     pp, in_curves ? "curves/" : run_outputs[i]);
+            return KO_ERR_INPUT;
+        }
+    }
+    ko_outdir_remove_orphans(o->dir, "curves");
+    mark_stale_running(o->dir);
+    if (o->resume)
+        return KO_OK;
+    for (int i = 0; i < NRUN_OUTPUTS; i++) {
+        struct stat sb;
+        snprintf(path, sizeof path, "%s/%s", o->dir, run_outputs[i]);
+        if (lstat(path, &sb) != 0)
+            continue;
+        if (!o->force) {
+            snprintf(err, errlen,
+                     "%s already holds a run (%s); continue it with "
+                     "--resume, replace it with --force, or choose another "
+                     "directory",
+                     o->dir, path);
+            return KO_ERR_INPUT;
+        }
+        if (!strcmp(run_outputs[i], "curves"))
+            remove_curves_but(o->dir, NULL, 0, 1);
+        else if (unlink(path) != 0) {
+            snprintf(err, errlen, "--force: cannot remove %s: %s", path,
+                     strerror(errno));
+            return KO_ERR_IO;
+        }
+    }
+    return KO_OK;
+}
+
+static int search_locked(ko_problem *p, const ko_search_opts *o,
+                         ko_search_result *res, char *err, size_t errlen);
+
 int ko_search_run(ko_problem *p, const ko_search_opts *o, ko_search_result *res,
                   char *err, size_t errlen)
+{
+    memset(res, 0, sizeof *res);
+    if (err && errlen)
+        err[0] = '\0';
+    if (!p || !p->design || !o || !o->dir || o->budget == 0)
+        return KO_ERR_ARG;
+    if (strlen(o->dir) > 1024 - 64) {
+        snprintf(err, errlen,
+                 "output directory name too long (%zu characters; at most "
+                 "%d)",
+                 strlen(o->dir), 1024 - 64);
+        return KO_ERR_INPUT;
+    }
+    /* one run per directory, for the whole run: a second one (or a
+     * --resume of a live one) would interleave its rows with ours */
+    ko_outdir_lock *lock;
+    int st = ko_mkdir_p(o->dir, err, errlen);
+    if (st == KO_OK)
+        st = ko_outdir_lock_take(o->dir, &lock, err, errlen);
+    if (st != KO_OK)
+        return st;
+    if ((st = claim_dir(p, o, err, errlen)) == KO_OK)
+        st = search_locked(p, o, res, err, errlen);
+    ko_outdir_lock_release(lock);
+    return st;
+}
+
+static int search_locked(ko_problem *p, const ko_search_opts *o,
+                         ko_search_result *res, char *err, size_t errlen)
 {
     run R = {0}, *r = &R;
     FILE *log = NULL;
     ko_design_ws *ws = NULL;
     ko_prop_batch batch = {0};
-    int st;
+    int st, running_json = 0;
 
     memset(res, 0, sizeof *res);
     if (err && errlen)
@@ -697,6 +967,7 @@ int ko_search_run(ko_problem *p, const ko_search_opts *o, ko_search_result *res,
     r->errlen = errlen;
     r->dir = (char *)o->dir;
     double t0 = ko_now();
+    r->t0 = t0;
     if (strlen(o->dir) > sizeof r->path - 64) {
         snprintf(err, errlen,
                  "output directory name too long (%zu characters; at most "
@@ -752,6 +1023,12 @@ int ko_search_run(ko_problem *p, const ko_search_opts *o, ko_search_result *res,
                  o->algorithm, ko_search_algorithms());
         return KO_ERR_INPUT;
     }
+    r->sample = malloc(2 * SAMPLE_MAX * sizeof *r->sample);
+    r->sample_stride = 1;
+    if (!r->sample) {
+        st = KO_ERR_NOMEM;
+        goto done;
+    }
     if ((st = ko_archive_create(r->d->nobj, &r->archive)) != KO_OK ||
         (st = ko_evaluator_create(p, o->threads, &r->ev)) != KO_OK ||
         (st = ko_design_ws_create(p, &ws)) != KO_OK)
@@ -787,8 +1064,9 @@ int ko_search_run(ko_problem *p, const ko_search_opts *o, ko_search_result *res,
     if (fresh) {
         if (!o->resume && access(lp, F_OK) == 0) {
             snprintf(err, errlen,
-                     "%s already holds a run (%s); continue it "
-                     "with --resume, or choose another directory",
+                     "%s already holds a run (%s); continue it with "
+                     "--resume, replace it with --force, or choose another "
+                     "directory",
                      o->dir, lp);
             st = KO_ERR_INPUT;
             goto done;
@@ -813,15 +1091,22 @@ int ko_search_run(ko_problem *p, const ko_search_opts *o, ko_search_result *res,
         st = KO_ERR_IO;
         goto done;
     }
+    r->start_done = r->done;
     if ((st = write_run_json(r, "running", 0.0, hypervolume(r))) != KO_OK)
         goto done;
+    running_json = 1;
 
     const int nv = r->d->nvars;
     batch.nvars = nv;
     ko_csv c;
     ko_csv_init(&c, log, KO_CSV_DIGITS_EXACT);
-    double last_sync = ko_now();
-    uint64_t start_done = r->done;
+    double last_sync = ko_now(), last_refresh = last_sync;
+    /* the outputs so far, every refresh seconds, between batches: the
+     * evaluator never waits for them.  A refresh re-evaluates the front
+     * (as the final write does), so with a large front it is spaced out
+     * to at most a twentieth of the run's time. */
+    double refresh = o->refresh_seconds > 0 ? o->refresh_seconds : 60.0,
+           refresh_cost = 0.0;
     int finished = 0;
     while (!(o->stop && *o->stop)) {
         ko_prop_batch_clear(&batch);
@@ -841,7 +1126,7 @@ int ko_search_run(ko_problem *p, const ko_search_opts *o, ko_search_result *res,
         for (size_t i = 0; i < batch.n; i++) {
             const double *v = batch.designs + i * (size_t)nv;
             write_row(r, &c, r->done, v, &batch.evals[i]);
-            if ((st = take(r, v, batch.evals[i].feasible,
+            if ((st = take(r, v, batch.evals[i].feasible, batch.evals[i].reason,
                            batch.evals[i].obj)) != KO_OK)
                 goto done;
         }
@@ -864,10 +1149,21 @@ int ko_search_run(ko_problem *p, const ko_search_opts *o, ko_search_result *res,
             pr.ceiling = r->pc->rounds;
             pr.feasible = r->feasible;
             pr.elapsed = ko_now() - t0;
-            pr.rate = (double)(r->done - start_done) / fmax(pr.elapsed, 1e-9);
+            pr.rate =
+                (double)(r->done - r->start_done) / fmax(pr.elapsed, 1e-9);
             pr.front = ko_archive_size(r->archive);
             pr.hypervolume = hypervolume(r);
             o->progress(o->progress_ctx, &pr);
+        }
+        double now = ko_now();
+        if (now - last_refresh >= fmax(refresh, 20.0 * refresh_cost) &&
+            !(o->stop && *o->stop)) {
+            if ((st = write_front(r, ws)) != KO_OK ||
+                (st = write_run_json(r, "running", now - t0, hypervolume(r))) !=
+                    KO_OK)
+                goto done;
+            last_refresh = ko_now();
+            refresh_cost = last_refresh - now;
         }
     }
     ko_prop_batch_free(&batch);
@@ -886,9 +1182,24 @@ int ko_search_run(ko_problem *p, const ko_search_opts *o, ko_search_result *res,
         (st = write_evaluations_csv(r)) != KO_OK)
         goto done;
     res->seconds = ko_now() - t0;
+    for (int k = 0; k < KO_DREASON_COUNT; k++)
+        res->infeasible[k] = r->infeasible[k];
     st = write_run_json(r, res->interrupted ? "interrupted" : "complete",
                         res->seconds, res->hypervolume);
+    running_json = 0;
 done:
+    if (running_json) {
+        /* a failure stops the run: run.json must not say it goes on (the
+         * error, not this write's, is the one reported) */
+        char e2[256];
+        char *e = r->err;
+        size_t el = r->errlen;
+        r->err = e2;
+        r->errlen = sizeof e2;
+        write_run_json(r, "interrupted", ko_now() - t0, hypervolume(r));
+        r->err = e;
+        r->errlen = el;
+    }
     if (st != KO_OK && err && errlen && !err[0])
         snprintf(err, errlen, "search failed: %s", ko_status_str(st));
     if (log)
@@ -897,6 +1208,7 @@ done:
     if (r->pc && r->prop)
         r->pc->destroy(r->prop);
     free(r->all);
+    free(r->sample);
     ko_design_ws_destroy(ws);
     ko_evaluator_destroy(r->ev);
     ko_archive_destroy(r->archive);
