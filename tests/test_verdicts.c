@@ -19,6 +19,8 @@
 #include <math.h>
 
 #include "kneeopt/design.h"
+#include "kneeopt/hinged.h"
+#include "kneeopt/spline.h"
 #include "kneeopt/status.h"
 #include "solve/lu.h"
 #include "support/cli_run.h"
@@ -311,6 +313,65 @@ static void a_fold_crossed_in_one_step_is_found(void **state)
     assert_true(fabs(at[0] - at[1]) < 1e-3);
 }
 
+/* The overlap check on the thesis implant: a solved state touches at the
+ * contact point only (overlap 0 at every 5th frame); pushed by delta
+ * into the femur along the femoral normal at the contact point, the
+ * patella overlaps by delta there. */
+static void overlap_is_zero_at_contact_and_delta_when_pushed(void **state)
+{
+    (void)state;
+    ko_problem *p = NULL;
+    ko_model *m = NULL;
+    char err[512];
+    assert_int_equal(ko_problem_load(KO_SOURCE_DIR "/problems/hinged_thesis.yaml",
+                                     NULL, 0, &p, err, sizeof err),
+                     KO_OK);
+    assert_int_equal(ko_problem_model(p, &m, err, sizeof err), KO_OK);
+    assert_non_null(m->cls->penetration);
+    ko_frame *fr = calloc(p->nframes, sizeof *fr);
+    assert_int_equal(ko_sweep_run(m, p->theta, NULL, p->fq, p->nframes, p->x0,
+                                  p->weights, &p->solver, fr, NULL),
+                     KO_OK);
+    const ko_hinged_params *hp = p->params;
+    ko_spline *fem = NULL;
+    assert_int_equal(ko_spline_create(hp->femur, hp->n_femur, &fem), KO_OK);
+    for (size_t k = 0; k < p->nframes; k += 5) {
+        assert_true(fr[k].converged);
+        ko_frame_ctx ctx;
+        assert_int_equal(ko_model_frame(m, fr[k].theta, fr[k].fq, &ctx), 0);
+        double x[KO_MAX_X];
+        memcpy(x, fr[k].x, sizeof x);
+        assert_true(m->cls->penetration(m->self, &ctx, x) < 1e-9);
+        /* the femoral normal at the contact point, tibial frame:
+         * R(theta) (-F1y, F1x) / |F1| with R(a) = [c s; -s c] */
+        double F[2], F1[2];
+        ko_spline_eval(fem, x[KO_HX_TF], F, F1, NULL);
+        const double c = cos(fr[k].theta * 3.14159265358979323846 / 180.0),
+                     s = sin(fr[k].theta * 3.14159265358979323846 / 180.0), g = hypot(F1[0], F1[1]);
+        const double nf[2] = {(c * -F1[1] + s * F1[0]) / g,
+                              (-s * -F1[1] + c * F1[0]) / g};
+        const double delta = 0.01;
+        x[KO_HX_TX] -= delta * nf[0];
+        x[KO_HX_TY] -= delta * nf[1];
+        double pen = m->cls->penetration(m->self, &ctx, x);
+        /* convex against convex: the contact point is the deepest; the
+         * check's parabola through the samples around it finds it to a
+         * fraction of a per cent (the samples alone fall 12 % short) */
+        assert_true(pen > 0.995 * delta && pen <= 1.001 * delta);
+    }
+    ko_spline_destroy(fem);
+    free(fr);
+    ko_model_destroy(m);
+    ko_problem_destroy(p);
+    /* and a design reports the margin: the tolerance less the overlap */
+    cli_result e = cli_run("evaluate", DESIGN, NULL);
+    assert_int_equal(e.status, 0);
+    const char *row = strchr(e.out, '\n') + 1;
+    assert_true(fabs(field(row, csv_column(e.out, "overlap_margin")) - 0.001) <
+                1e-9);
+    cli_free(&e);
+}
+
 /* Column `name` of every row of a sweep CSV, into v (at most nmax). */
 static int column_values(const char *csv, const char *name, double *v,
                          int nmax)
@@ -415,6 +476,7 @@ int main(void)
         cmocka_unit_test(a_fold_is_named_with_its_angle),
         cmocka_unit_test(an_allowed_fold_jumps_to_the_other_branch),
         cmocka_unit_test(a_fold_crossed_in_one_step_is_found),
+        cmocka_unit_test(overlap_is_zero_at_contact_and_delta_when_pushed),
         cmocka_unit_test(hinged_geometry_is_independent_of_the_load),
         cmocka_unit_test(natural_geometry_is_independent_of_the_load),
         cmocka_unit_test(a_vanishing_load_is_refused),

@@ -89,6 +89,10 @@ typedef struct ko_objective {
       "surface")                                                               \
     X(KO_DREASON_NONFINITE, "nonfinite_objective",                             \
       "an objective is not finite")                                            \
+    X(KO_DREASON_OVERLAP, "surfaces_overlap",                                  \
+      "the patellar surface passes into the femoral one somewhere (detail: "  \
+      "how deep and at what angle) by more than "                             \
+      "design.constraints.overlap")                                            \
     X(KO_DREASON_BRANCH_JUMP, "branch_jump",                                   \
       "the equilibrium branch folds within the flexion range (detail: the "   \
       "angle): the patella would jump to another branch; allowed with "       \
@@ -135,6 +139,9 @@ typedef struct ko_design_def {
     int alpha_column;
     int curvature_check; /* 1: shape modes may not add curvature
                             sign changes */
+    int overlap_check;   /* 1: the surfaces may not pass into each other
+                            by more than overlap_tol (cm) anywhere */
+    double overlap_tol;
     int allow_jumps;     /* 1: a fold of the equilibrium branch is
                             jumped across (design.constraints.branch_jump:
                             allowed); 0: it makes the design infeasible */
@@ -221,8 +228,9 @@ int ko_design_evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
  *     that is minimised, a `min` that is maximised: the objective is then
  *     the largest of those values), else the single aggregate;
  *   - cons_n constraint values g <= 0 starting at cons_off: the failed-
- *     frame row (-1 when every frame converges, else 1 + failed frames /
- *     frames: a violation no margin can outweigh),
+ *     frame row (-1 when every frame converges and the surfaces do not
+ *     overlap, 1 when they overlap, else 1 + failed frames / frames: a
+ *     violation no margin can outweigh),
  *     then per frame and per contact unknown the two margins to its surface
  *     ends (lb + margin - x, x - ub + margin, spline parameter), then per
  *     frame the two patellar-angle margins (alpha_min - alpha,

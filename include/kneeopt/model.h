@@ -177,6 +177,10 @@ struct ko_model_class {
     /* Per-frame outputs (nout values) of a solved state. */
     int (*outputs)(const void *self, const ko_frame_ctx *ctx, const double *x,
                    double *out);
+    /* How deep (cm, >= 0) one surface passes into the other anywhere in
+     * a solved state; NULL if the model has no such check. */
+    double (*penetration)(const void *self, const ko_frame_ctx *ctx,
+                          const double *x);
 };
 
 /* A model instance: its class and its built geometry. */

@@ -58,6 +58,7 @@ struct ko_design_ws {
     int have_bounds;                   /* lb, ub set (the model was made) */
     double lb[KO_MAX_X], ub[KO_MAX_X]; /* its unknowns' bounds */
     int curv_gain;                     /* curvature sign changes gained */
+    int overlap;                       /* 1: the surfaces overlap */
     /* gradient scratch, allocated at the first ko_design_gradient */
     void *hparams;     /* a design on the homotopy path (first assembly) */
     void *gparams;     /* a perturbed design's parameters */
@@ -239,7 +240,7 @@ static void set_infeasible(ko_design_eval *e, int reason, const char *detail)
  * designs evaluated before.  Returns 1 with x the root for v, 0 when the
  * path could not be followed, or < 0 (no memory, a fatal model error).
  */
-enum { HOMOTOPY_SOLVES = 48 };
+enum { HOMOTOPY_SOLVES = 48, OVERLAP_STRIDE = 15 };
 
 static int assemble_homotopy(const ko_problem *p, const double *v,
                              ko_design_ws *ws, const ko_solver_opts *so,
@@ -357,6 +358,7 @@ static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
     ws->nconverged = 0;
     ws->have_bounds = 0;
     ws->curv_gain = 0;
+    ws->overlap = 0;
 
     if (apply_design(p, v, ws->params, &fq, err, sizeof err) != KO_OK) {
         set_infeasible(e, KO_DREASON_GEOMETRY, err);
@@ -422,6 +424,26 @@ static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
     }
     if (st == KO_OK && stats.first_failed == 0)
         e->assembly = KO_ASSEMBLY_NONE;
+    /* the surfaces' overlap, over a sweep that converged throughout: at
+     * every OVERLAP_STRIDE-th frame and the last (it varies slowly with
+     * the angle; the check costs about as much as 10 frames' solves) */
+    double pen = 0.0, pen_theta = NAN;
+    if (st == KO_OK && d->overlap_check && m->cls->penetration &&
+        stats.nconverged == stats.nframes) {
+        for (size_t k = 0; k < p->nframes; k++) {
+            const ko_frame *f = &ws->frames[k];
+            if (k % OVERLAP_STRIDE && k + 1 < p->nframes)
+                continue;
+            ko_frame_ctx ctx;
+            if (ko_model_frame(m, f->theta, f->fq, &ctx) != 0)
+                continue;
+            double pk = m->cls->penetration(m->self, &ctx, f->x);
+            if (pk > pen) {
+                pen = pk;
+                pen_theta = f->theta;
+            }
+        }
+    }
     ko_model_destroy(m);
     if (st != KO_OK)
         return st;
@@ -528,6 +550,20 @@ static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
                      "that the nominal surface does not have",
                      which, -worst);
             set_infeasible(e, KO_DREASON_CURVATURE, msg);
+        }
+    }
+    ws->overlap = 0;
+    if (d->overlap_check && p->cls->penetration) {
+        double mg = stats.nconverged == stats.nframes ? d->overlap_tol - pen
+                                                      : (double)NAN;
+        e->cons[c++] = mg;
+        if (mg < 0.0) {
+            ws->overlap = 1;
+            snprintf(msg, sizeof msg,
+                     "the patellar surface passes %.3g cm into the femoral "
+                     "one at theta = %g deg (allowed: %g cm)",
+                     pen, pen_theta, d->overlap_tol);
+            set_infeasible(e, KO_DREASON_OVERLAP, msg);
         }
     }
     if (e->feasible && stats.folds > 0)
@@ -688,7 +724,9 @@ static void smooth_from(const ko_problem *p, const ko_design_ws *ws,
      * (copied from the last converged frame) can make it look good; a
      * sound one holds with room (-1), since a row at exactly 0 with no
      * gradient pins the conservative methods (MMA, CCSA) in place */
-    g[c++] = nc < nf ? 1.0 + (double)(nf - nc) / (double)nf : -1.0;
+    g[c++] = nc < nf      ? 1.0 + (double)(nf - nc) / (double)nf
+             : ws->overlap ? 1.0 /* overlapping surfaces: no design */
+                           : -1.0;
     for (int i = 0; br && i < p->cls->nx; i++) {
         if (br[i] == KO_REASON_OK)
             continue;

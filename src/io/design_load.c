@@ -366,6 +366,11 @@ static int read_constraints(loader *L, ko_problem *p, ko_design_def *d)
     if ((st = ko_ld_bool(L, "design.constraints.curvature_sign",
                          &d->curvature_check)))
         return st;
+    d->overlap_check = p->cls->penetration != NULL;
+    d->overlap_tol = 1e-3;
+    if ((st = ko_ld_number(L, "design.constraints.overlap", "cm", 0.0, 0,
+                           HUGE_VAL, &d->overlap_tol, &d->overlap_tol)))
+        return st;
     const char *bj = NULL;
     if ((st = ko_ld_string(L, "design.constraints.branch_jump", 0, &bj)))
         return st;
@@ -390,6 +395,9 @@ static int read_constraints(loader *L, ko_problem *p, ko_design_def *d)
     if (d->curvature_check && d->nmodes > 0)
         snprintf(d->cons_names[n++], sizeof d->cons_names[0],
                  "curvature_margin");
+    if (d->overlap_check)
+        snprintf(d->cons_names[n++], sizeof d->cons_names[0],
+                 "overlap_margin");
     d->ncons = n;
     return KO_OK;
 }

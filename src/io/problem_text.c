@@ -96,6 +96,11 @@ static void design_text(FILE *f, const ko_design_def *d)
     fprintf(f, "design.constraints.curvature_sign: %d\n", d->curvature_check);
     fprintf(f, "design.constraints.branch_jump: %s\n",
             d->allow_jumps ? "allowed" : "infeasible");
+    if (d->overlap_check) {
+        fputs("design.constraints.overlap: ", f);
+        num(f, d->overlap_tol);
+        fputc('\n', f);
+    }
     if (d->has_ref) {
         fputs("design.reference_point: ", f);
         list(f, d->ref, (size_t)d->nobj);

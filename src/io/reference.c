@@ -140,6 +140,11 @@ static const key_row design_rows[] = {
     {"design.constraints.curvature_sign", "", "no",
      "`true` (default): a shaped surface may not have more curvature "
      "sign changes than the nominal one"},
+    {"design.constraints.overlap", "cm", "no",
+     "how far the patellar surface may pass into the femoral one "
+     "anywhere, checked every 15th frame and the last of a sweep that "
+     "converged throughout (default 0.001; hinged model only): margin "
+     "column overlap_margin, reason surfaces_overlap"},
     {"design.constraints.branch_jump", "", "no",
      "`infeasible` (default): a design whose equilibrium branch folds "
      "within the flexion range (the patella would jump to another "

@@ -28,10 +28,17 @@
 
 #define DEG (3.14159265358979323846 / 180.0)
 
+enum { PEN_PER_F = 8, PEN_PER_P = 4 }; /* samples per control interval */
+
 typedef struct hinged {
     ko_hinged_params p;
     ko_spline *pat; /* patellar surface, patellar frame */
     ko_spline *fem; /* femoral surface, femoral frame */
+    /* for the overlap check: both surfaces sampled once */
+    int nfs, nps;
+    double *fs; /* femoral samples (x, y), femoral frame */
+    double *fn; /* their unit normals, towards the patella */
+    double *ps; /* patellar samples (x, y), patellar frame */
 } hinged;
 
 static const char *const x_names[KO_HINGED_NX] = {"Fr", "Fpl", "tp",   "tf",
@@ -182,6 +189,9 @@ static void destroy(void *self)
         return;
     ko_spline_destroy(h->pat);
     ko_spline_destroy(h->fem);
+    free(h->fs);
+    free(h->fn);
+    free(h->ps);
     free(h);
 }
 
@@ -208,6 +218,26 @@ static int create(const void *params, void **self, char *err, size_t errlen)
                  ko_status_str(st));
         goto fail;
     }
+    h->nfs = (int)(p->n_femur - 1) * PEN_PER_F + 1;
+    h->nps = (int)(p->n_patella - 1) * PEN_PER_P + 1;
+    h->fs = malloc((size_t)h->nfs * 2 * sizeof *h->fs);
+    h->fn = malloc((size_t)h->nfs * 2 * sizeof *h->fn);
+    h->ps = malloc((size_t)h->nps * 2 * sizeof *h->ps);
+    if (!h->fs || !h->fn || !h->ps) {
+        st = KO_ERR_NOMEM;
+        goto fail;
+    }
+    for (int k = 0; k < h->nfs; k++) {
+        double F1[2];
+        ko_spline_eval(h->fem, (double)k / PEN_PER_F, h->fs + 2 * k, F1,
+                       NULL);
+        double g = ko_norm2(F1);
+        h->fn[2 * k] = g > 0.0 ? -F1[1] / g : 0.0;
+        h->fn[2 * k + 1] = g > 0.0 ? F1[0] / g : 0.0;
+    }
+    for (int k = 0; k < h->nps; k++)
+        ko_spline_eval(h->pat, (double)k / PEN_PER_P, h->ps + 2 * k, NULL,
+                       NULL);
     *self = h;
     return KO_OK;
 fail:
@@ -464,6 +494,133 @@ static int outputs(const void *self, const ko_frame_ctx *ctx, const double *x,
     return 0;
 }
 
+/* Signed distance of q (femoral frame) from the femoral surface, positive
+ * on the patella's side (the femur's left normal), at its closest point:
+ * the nearest sample first (a global search: a local projection is
+ * misled by the surface's concave stretches), then Newton on the spline
+ * parameter within a sample interval of it.  Returns 0, or 1 when the
+ * closest point is an end of the surface (no verdict beyond an end). */
+static int nearest_sample(const hinged *h, const double *q, int lo, int hi)
+{
+    int best = lo;
+    double bd = HUGE_VAL;
+    for (int k = lo; k <= hi; k++) {
+        double dx = h->fs[2 * k] - q[0], dy = h->fs[2 * k + 1] - q[1];
+        double d2 = dx * dx + dy * dy;
+        if (d2 < bd) {
+            bd = d2;
+            best = k;
+        }
+    }
+    return best;
+}
+
+static int femoral_distance(const hinged *h, const double *q, int *hint,
+                            double *d)
+{
+    /* neighbouring patellar points have neighbouring nearest points: a
+     * window of two control intervals around the last one, the whole
+     * surface when the nearest falls on the window's edge */
+    enum { WIN = 2 * PEN_PER_F };
+    int best;
+    if (*hint >= 0) {
+        int lo = *hint > WIN ? *hint - WIN : 0;
+        int hi = *hint + WIN < h->nfs - 1 ? *hint + WIN : h->nfs - 1;
+        best = nearest_sample(h, q, lo, hi);
+        if ((best == lo && lo > 0) || (best == hi && hi < h->nfs - 1))
+            best = nearest_sample(h, q, 0, h->nfs - 1);
+    } else {
+        best = nearest_sample(h, q, 0, h->nfs - 1);
+    }
+    *hint = best;
+    /* clearly on the patella's side of the nearest sample's tangent
+     * (the spline lies within a sample interval's sag of it): no
+     * refinement needed, no overlap here */
+    {
+        const double dx = q[0] - h->fs[2 * best], dy = q[1] - h->fs[2 * best + 1];
+        const double da = dx * h->fn[2 * best] + dy * h->fn[2 * best + 1];
+        if (da > 0.05) {
+            *d = da;
+            return 0;
+        }
+    }
+    const double tmax = ko_spline_tmax(h->fem), h1 = 1.0 / PEN_PER_F;
+    const double lo = fmax(0.0, (best - 1) * h1), hi = fmin(tmax, (best + 1) * h1);
+    double u = best * h1, F[2], F1[2], F2[2];
+    for (int it = 0; it < 6; it++) {
+        if (ko_spline_eval(h->fem, u, F, F1, F2) != KO_OK)
+            return 1;
+        const double r[2] = {F[0] - q[0], F[1] - q[1]};
+        const double g = r[0] * F1[0] + r[1] * F1[1];
+        double gp = F1[0] * F1[0] + F1[1] * F1[1] + r[0] * F2[0] + r[1] * F2[1];
+        if (!(gp > 0.0))
+            gp = F1[0] * F1[0] + F1[1] * F1[1];
+        u = fmin(hi, fmax(lo, u - g / gp));
+    }
+    if (u <= 0.0 || u >= tmax || ko_spline_eval(h->fem, u, F, F1, NULL))
+        return 1;
+    *d = ((q[0] - F[0]) * -F1[1] + (q[1] - F[1]) * F1[0]) / ko_norm2(F1);
+    return 0;
+}
+
+/* Depth (cm, > 0 inside) of the patellar point at parameter t, or -HUGE_VAL
+ * where there is no verdict. */
+static double depth_at(const hinged *h, const double *x, double ct, double st,
+                       double ca, double sa, double t, const double *P0,
+                       int *hint)
+{
+    double P[2], w[2], q[2], d;
+    if (P0) {
+        P[0] = P0[0];
+        P[1] = P0[1];
+    } else if (ko_spline_eval(h->pat, t, P, NULL, NULL) != KO_OK) {
+        return -HUGE_VAL;
+    }
+    ko_rot(ca, sa, P, w);
+    w[0] += x[KO_HX_TX] - h->p.hinge[0];
+    w[1] += x[KO_HX_TY] - h->p.hinge[1];
+    q[0] = ct * w[0] - st * w[1]; /* R(theta)^T w (see ko_rot) */
+    q[1] = st * w[0] + ct * w[1];
+    return femoral_distance(h, q, hint, &d) == 0 ? -d : -HUGE_VAL;
+}
+
+/* The deepest point of the patellar surface on the femur's bone side:
+ * sampled 4 times a control interval, the deepest sample refined by a
+ * parabola through it and its neighbours. */
+static double penetration(const void *self, const ko_frame_ctx *ctx,
+                          const double *x)
+{
+    const hinged *h = self;
+    const double ca = cos(x[KO_HX_ALPHA] * DEG), sa = sin(x[KO_HX_ALPHA] * DEG);
+    const double ct = ctx->c[C_COS], st = ctx->c[C_SIN];
+    const double hs = 1.0 / PEN_PER_P;
+    double worst = -HUGE_VAL, dm = -HUGE_VAL, dp = -HUGE_VAL, prev = -HUGE_VAL;
+    int best = -1, hint = -1, hbest = -1;
+    for (int k = 0; k < h->nps; k++) {
+        double dk = depth_at(h, x, ct, st, ca, sa, k * hs, h->ps + 2 * k, &hint);
+        if (k == best + 1 && best >= 0)
+            dp = dk;
+        if (dk > worst) {
+            worst = dk;
+            best = k;
+            hbest = hint;
+            dm = prev;
+            dp = -HUGE_VAL;
+        }
+        prev = dk;
+    }
+    if (best > 0 && best + 1 < h->nps && dm > -HUGE_VAL && dp > -HUGE_VAL) {
+        const double den = dm - 2.0 * worst + dp;
+        if (den < 0.0) {
+            double off = 0.5 * (dm - dp) / den; /* in samples, |off| <= 1/2 */
+            double dr =
+                depth_at(h, x, ct, st, ca, sa, (best + off) * hs, NULL, &hbest);
+            worst = fmax(worst, dr);
+        }
+    }
+    return worst > 0.0 ? worst : 0.0;
+}
+
 const ko_model_class ko_model_class_hinged = {
     .name = "hinged",
     .title = "hinged total knee replacement (thesis sec. 3.2)",
@@ -488,6 +645,7 @@ const ko_model_class ko_model_class_hinged = {
     .residual = residual,
     .check = check,
     .outputs = outputs,
+    .penetration = penetration,
 };
 
 const ko_model_class *ko_hinged_class(void)
