@@ -264,7 +264,8 @@ static void an_allowed_fold_jumps_to_the_other_branch(void **state)
      * point jumps back along its surface by about half an interval */
     char *c = slurp_file(curves);
     int cr = csv_column(c, "reason"), ctp = csv_column(c, "tp"),
-        cf = csv_column(c, "fold_theta"), jumps = 0;
+        cf = csv_column(c, "fold_theta"), ci = csv_column(c, "iterations"),
+        jumps = 0;
     double tp_prev = NAN;
     char buf[64];
     for (const char *l = strchr(c, '\n') + 1; *l; l = strchr(l, '\n') + 1) {
@@ -273,6 +274,9 @@ static void an_allowed_fold_jumps_to_the_other_branch(void **state)
             assert_true(fabs(field(l, 0) - 9.8) < 1e-9);
             assert_true(field(l, cf) > 9.6 && field(l, cf) < 9.8);
             assert_true(tp_prev - field(l, ctp) > 0.4);
+            /* the frame's work: the arclength path and the jump's starts
+             * (ten at most, each bounded), never a stray count */
+            assert_true(field(l, ci) >= 1 && field(l, ci) < 5000);
         } else {
             assert_string_equal(buf, "ok");
             assert_true(isnan(field(l, cf)));
@@ -294,15 +298,19 @@ static void an_allowed_fold_jumps_to_the_other_branch(void **state)
 static void a_fold_crossed_in_one_step_is_found(void **state)
 {
     (void)state;
-    double at[2];
-    for (int pass = 0; pass < 2; pass++) {
+    /* 0.2 deg (the problem's), 2 deg (the arclength steps must not hop
+     * the fold's narrow gap to the next branch either), 0.01 deg */
+    static const char *const steps[3] = {"flexion.step=0.2", "flexion.step=2",
+                                         "flexion.step=0.01"};
+    double at[3];
+    for (int pass = 0; pass < 3; pass++) {
         cli_result e = cli_run(
             "evaluate", DESIGN, "--set", "hinge.x=3.251450248807669", "--set",
             "hinge.y=5.688992058858275", "--set",
             "ligament.length=7.049540032679214", "--set",
             "shape.distal=-0.07992502991110087", "--set",
             "shape.trochlea=-0.05402950253337622", "--set",
-            pass ? "flexion.step=0.01" : "flexion.step=0.2", NULL);
+            steps[pass], NULL);
         assert_int_equal(e.status, 1);
         const char *f = strstr(e.out, "folds at theta = ");
         assert_non_null(f);
@@ -310,7 +318,8 @@ static void a_fold_crossed_in_one_step_is_found(void **state)
         cli_free(&e);
     }
     assert_true(at[0] > 11.2 && at[0] < 11.4);
-    assert_true(fabs(at[0] - at[1]) < 1e-3);
+    assert_true(fabs(at[0] - at[2]) < 1e-3);
+    assert_true(fabs(at[1] - at[2]) < 1e-3);
 }
 
 /* The overlap check on the thesis implant: a solved state touches at the
@@ -393,15 +402,15 @@ static void the_load_does_not_change_the_geometry(const char *problem,
                                                   double fq_file)
 {
     enum { NMAX = 1000 };
-    static const char *const loads[] = {"quadriceps.force=1e-6",
-                                        "quadriceps.force=1e-3",
-                                        "quadriceps.force=1",
-                                        "quadriceps.force=1e6"};
-    static const double fqs[] = {1e-6, 1e-3, 1.0, 1e6};
+    static const char *const loads[] = {
+        "quadriceps.force=1e-30", "quadriceps.force=1e-6",
+        "quadriceps.force=1e-3",  "quadriceps.force=1",
+        "quadriceps.force=1e6",   "quadriceps.force=1e12"};
+    static const double fqs[] = {1e-30, 1e-6, 1e-3, 1.0, 1e6, 1e12};
     double *ref = malloc(NMAX * sizeof *ref), *v = malloc(NMAX * sizeof *v);
     cli_result r = cli_run("sweep", problem, NULL);
     assert_int_equal(r.status, 0);
-    for (int li = 0; li < 4; li++) {
+    for (int li = 0; li < 6; li++) {
         cli_result s = cli_run("sweep", problem, "--set", loads[li], NULL);
         assert_int_equal(s.status, 0);
         int nconv = column_values(s.out, "converged", v, NMAX);
@@ -455,11 +464,12 @@ static void natural_geometry_is_independent_of_the_load(void **state)
 static void a_vanishing_load_is_refused(void **state)
 {
     (void)state;
-    static const char *const bad[] = {"quadriceps.force=0",
-                                      "quadriceps.force=1e-310",
-                                      "quadriceps.force=-5",
-                                      "quadriceps.force=1e300"};
-    for (int i = 0; i < 4; i++) {
+    static const char *const bad[] = {
+        "quadriceps.force=0",   "quadriceps.force=1e-310",
+        "quadriceps.force=-5",  "quadriceps.force=1e300",
+        "quadriceps.force=nan", "quadriceps.force=inf",
+        "quadriceps.force=abc", "quadriceps.force=1e-31"};
+    for (int i = 0; i < 8; i++) {
         cli_result s = cli_run("sweep", KO_SOURCE_DIR "/problems/hinged_thesis.yaml",
                                "--set", bad[i], NULL);
         assert_int_equal(s.status, 2);

@@ -69,8 +69,8 @@ typedef struct ko_frame_ctx {
     X(KO_REASON_NOT_REACHED, "not_reached",                                    \
       "the sweep could not continue to this frame")                            \
     X(KO_REASON_FOLD, "fold",                                                  \
-      "the equilibrium branch followed from the first frame folds back "      \
-      "(a limit point) before this frame: no equilibrium continues it, "       \
+      "the equilibrium branch the sweep followed folds back (a limit "         \
+      "point) before this frame: no equilibrium continues it, "                \
       "the patella would jump to another branch (fold_theta: where)")          \
     X(KO_REASON_BRANCH_JUMP, "branch_jump",                                    \
       "converged, on another equilibrium branch than the frame before: the "  \

@@ -225,6 +225,22 @@ static void set_infeasible(ko_design_eval *e, int reason, const char *detail)
     }
 }
 
+/* The first assemblies below solve, as the sweep does, at the model's
+ * reference load (ko_model_class.fq_ref) with forces in proportion, so
+ * that their verdicts do not depend on the load either: the load solved
+ * at, and the forces of x scaled by `by`. */
+static double solve_load(const ko_problem *p, double fq)
+{
+    return p->cls->fq_ref > 0.0 ? p->cls->fq_ref : fq;
+}
+
+static void scale_forces(const ko_model_class *cls, double *x, double by)
+{
+    for (int i = 0; by != 1.0 && i < cls->nx; i++)
+        if (!strcmp(cls->x_units[i], "N"))
+            x[i] *= by;
+}
+
 /*
  * First assembly by homotopy from the nominal design, whose first frame
  * (x0_warm) is known: the design moves along the straight line
@@ -234,7 +250,7 @@ static void set_infeasible(ko_design_eval *e, int reason, const char *detail)
  * where a start from the nominal root itself (a far guess for a design
  * far from nominal) lets the Levenberg-Marquardt iteration stall in a
  * local minimum of the residual: a strongly bulged trochlea does that.
- * Steps start at 1/8, halve on failure (down to 1/1024) and double after
+ * Steps start at 1/8, halve on failure (down to 1/256) and double after
  * a success (up to 1/4), with at most HOMOTOPY_SOLVES Newton solves.  The
  * path depends only on v and the problem: never on the thread or on the
  * designs evaluated before.  Returns 1 with x the root for v, 0 when the
@@ -257,6 +273,8 @@ static int assemble_homotopy(const ko_problem *p, const double *v,
         return KO_ERR_NOMEM;
     ko_design_nominal(p, v0);
     memcpy(xb, d->x0_warm, (size_t)nx * sizeof *xb);
+    scale_forces(p->cls, xb, solve_load(p, p->fq) / p->fq);
+    double fq_end = p->fq;
     for (int solves = 0; solves < HOMOTOPY_SOLVES && sb < 1.0; solves++) {
         double s = sb + ds >= 1.0 ? 1.0 : sb + ds, fq;
         for (int i = 0; i < d->nvars; i++)
@@ -277,8 +295,9 @@ static int assemble_homotopy(const ko_problem *p, const double *v,
                         t += (s - sb) / (sb - sa) * (xb[i] - xa[i]);
                     xt[i] = t < lb[i] ? lb[i] : t > ub[i] ? ub[i] : t;
                 }
-                st = ko_newton_solve(m, p->theta[0], fq, p->weights, lb, ub, xt,
-                                     so, &info);
+                st = ko_newton_solve(m, p->theta[0], solve_load(p, fq),
+                                     p->weights, lb, ub, xt, so, &info);
+                fq_end = fq;
                 ko_model_destroy(m);
                 if (st < 0)
                     return st;
@@ -298,6 +317,7 @@ static int assemble_homotopy(const ko_problem *p, const double *v,
     if (sb < 1.0)
         return 0;
     memcpy(x, xb, (size_t)nx * sizeof *x);
+    scale_forces(p->cls, x, fq_end / solve_load(p, fq_end)); /* newtons */
     return 1;
 }
 
@@ -322,18 +342,23 @@ static int assemble_multistart(const ko_problem *p, const ko_model *m,
     m->cls->bounds(m->self, lb, ub);
     for (int j = 0; j < MULTISTARTS; j++) {
         ko_solve_info info;
-        if (ko_lattice_guess(m, j, p->design->x0_warm, lb, ub, xt))
+        double base[KO_MAX_X];
+        memcpy(base, p->design->x0_warm, sizeof base);
+        scale_forces(p->cls, base, solve_load(p, p->fq) / p->fq);
+        if (ko_lattice_guess(m, j, base, lb, ub, xt))
             return 0; /* nothing to spread */
-        int st = ko_lm_solve(m, p->theta[0], fq, p->weights, lb, ub, xt, &lo,
+        const double fs = solve_load(p, fq);
+        int st = ko_lm_solve(m, p->theta[0], fs, p->weights, lb, ub, xt, &lo,
                              &info);
         if (st < 0)
             return st;
-        st = ko_newton_solve(m, p->theta[0], fq, p->weights, lb, ub, xt, so,
+        st = ko_newton_solve(m, p->theta[0], fs, p->weights, lb, ub, xt, so,
                              &info);
         if (st < 0)
             return st;
         if (info.converged) {
             memcpy(x, xt, (size_t)nx * sizeof *x);
+            scale_forces(p->cls, x, fq / fs); /* newtons */
             return 1;
         }
     }
@@ -464,7 +489,17 @@ static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
      * so a stopped sweep leaves them empty (NaN). */
     const int whole = stats.nconverged == stats.nframes;
     if (stats.nconverged < stats.nframes &&
-        ws->frames[stats.first_failed].reason == KO_REASON_FOLD) {
+        ws->frames[stats.first_failed].reason == KO_REASON_FOLD &&
+        d->allow_jumps) {
+        const ko_frame *f = &ws->frames[stats.first_failed];
+        snprintf(msg, sizeof msg,
+                 "the equilibrium branch folds at theta = %.6g deg and no "
+                 "other branch was found at %g deg to jump to (the sweep "
+                 "stops there; %zu of %zu frames converged)",
+                 f->fold_theta, f->theta, stats.nconverged, stats.nframes);
+        set_infeasible(e, KO_DREASON_FRAMES, msg);
+    } else if (stats.nconverged < stats.nframes &&
+               ws->frames[stats.first_failed].reason == KO_REASON_FOLD) {
         const ko_frame *f = &ws->frames[stats.first_failed];
         snprintf(msg, sizeof msg,
                  "the equilibrium branch folds at theta = %.6g deg, before "

@@ -840,18 +840,11 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
     }
 
     /* Load and flexion range. */
-    if ((st = ko_ld_number(&L, "quadriceps.force", "N", 0.0, 1, KO_FQ_MAX, NULL,
-                           &p->fq)))
+    /* forces scale with it: any load in range gives the same geometry; a
+     * vanishing, denormal or absurd one is a typing error */
+    if ((st = ko_ld_number(&L, "quadriceps.force", "N", KO_FQ_MIN, 0,
+                           KO_FQ_MAX, NULL, &p->fq)))
         goto fail;
-    if (p->fq < KO_FQ_MIN) {
-        st = ko_ld_fail_at(&L, ko_ynode_get(L.root, "quadriceps.force"),
-                           "quadriceps.force", KO_ERR_RANGE,
-                           "%g N is below %g N, the smallest load kneeopt "
-                           "solves (forces scale with it; a denormal or "
-                           "vanishing load has no direction)",
-                           p->fq, KO_FQ_MIN);
-        goto fail;
-    }
     if ((st = ko_ld_number(&L, "flexion.start", "deg", -90.0, 0, 180.0, NULL,
                            &p->flex_start)) ||
         (st = ko_ld_number(&L, "flexion.stop", "deg", p->flex_start, 0, 180.0,
@@ -892,11 +885,6 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
         ko_ynode *sv, *wn, *gn;
         double w[KO_MAX_X], x0[KO_MAX_X];
         m->cls->defaults(m->self, w, x0);
-        /* the default guess is meant for the model's reference load: its
-         * forces scale with the problem's */
-        for (int i = 0; m->cls->fq_ref > 0.0 && i < p->cls->nx; i++)
-            if (!strcmp(p->cls->x_units[i], "N"))
-                x0[i] *= p->fq / m->cls->fq_ref;
         if ((st = ko_ld_mapping_or_absent(&L, "solver", &sv)) ||
             (st = ko_ld_mapping_or_absent(&L, "solver.weights", &wn)) ||
             (st = ko_ld_mapping_or_absent(&L, "solver.initial_guess", &gn)))
@@ -915,6 +903,13 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
                                    &x0[i], &p->x0[i])))
                 goto fail;
         }
+        /* The guess's forces, the model's default or the file's, are read
+         * at the model's reference load and scale with the problem's (a
+         * sweep solves at the reference load): the same start at any
+         * quadriceps.force. */
+        for (int i = 0; m->cls->fq_ref > 0.0 && i < p->cls->nx; i++)
+            if (!strcmp(p->cls->x_units[i], "N"))
+                p->x0[i] *= p->fq / m->cls->fq_ref;
         ko_solver_opts o = {0};
         double zero = 0.0;
         if ((st = ko_ld_number(&L, "solver.tolerance", "", 0.0, 1, HUGE_VAL,

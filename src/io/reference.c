@@ -61,7 +61,10 @@ static const key_row common_rows[] = {
      "weight of the residual of unknown NAME's equation (> 0); default: "
      "the model's (for `hinged` the thesis's sensitivity-study weights)"},
     {"solver.initial_guess.NAME", "unit of NAME", "no",
-     "initial guess of unknown NAME for the first frame"},
+     "initial guess of unknown NAME for the first frame; a force (N) is "
+     "read at the model's reference load (hinged 1000 N, natural 250 N) "
+     "and scales with quadriceps.force, so the start is the same at any "
+     "load"},
     {"solver.tolerance", "", "no",
      "a frame converges when max |weight_i * residual_i| <= tolerance "
      "(default 1e-9)"},

@@ -29,7 +29,8 @@ enum { NMAX = KO_MAX_X + 1 };
 #include "solve/lu.h"
 
 enum {
-    FOLLOW_STEPS = 200, /* accepted or rejected arclength steps */
+    FOLLOW_STEPS = 200, /* accepted or rejected arclength steps, and 40
+                           more a degree of the span (0.05 deg a step) */
     CORRECT_ITER = 8   /* Newton iterations of a corrector */
 };
 
@@ -39,6 +40,7 @@ typedef struct branch {
     const double *w, *lb, *ub;
     int n;
     double s2[KO_MAX_X]; /* x's metric: sum dx_i^2 / s2_i */
+    long *nfev;          /* residual evaluations, counted */
 } branch;
 
 /* Weighted residual g at (x, lambda), and the weighted J_x when J is not
@@ -50,6 +52,7 @@ static int gres(const branch *b, const double *x, double lam, double *g,
     if (ko_model_frame(b->m, b->th0 + lam * b->dth, b->fq0 + lam * b->dfq,
                        &ctx) != 0)
         return 1;
+    (*b->nfev)++;
     int rc = b->m->cls->residual(b->m->self, &ctx, x, g, J);
     if (rc != 0)
         return rc;
@@ -130,14 +133,20 @@ static int in_box(const branch *b, const double *x)
     return 1;
 }
 
-int ko_branch_follow(const ko_model *m, double th0, double fq0, double th1,
+static int follow(const ko_model *m, double th0, double fq0, double th1,
                      double fq1, const double *x0, const double *w,
                      const double *lb, const double *ub,
                      const ko_solver_opts *opts, double *x,
-                     ko_solve_info *info, double *theta_fold)
+                     ko_solve_info *info, double *theta_fold,
+                  long *nfev)
 {
     const int n = m->cls->nx, N = n + 1;
-    branch b = {m, th0, fq0, th1 - th0, fq1 - fq0, w, lb, ub, n, {0}};
+    branch b = {m, th0, fq0, th1 - th0, fq1 - fq0, w, lb, ub, n, {0}, nfev};
+    /* no step may move theta by more than 0.05 deg (nor lambda by more
+     * than a quarter): a longer one can land on a neighbouring branch
+     * across a narrow fold without the tangent showing it */
+    const double lcap =
+        th1 != th0 ? fmin(0.25, 0.05 / fabs(th1 - th0)) : 0.25;
     double A[NMAX * NMAX], dinv[NMAX], g[KO_MAX_X], t[NMAX];
     double z[NMAX], zn[NMAX], zp[NMAX], dz[NMAX];
     int piv[NMAX];
@@ -174,7 +183,10 @@ int ko_branch_follow(const ko_model *m, double th0, double fq0, double th1,
     }
 
     double ds = 0.1;
-    for (int step = 0; step < FOLLOW_STEPS; step++) {
+    const int steps = FOLLOW_STEPS + (int)(40.0 * fmin(fabs(th1 - th0), 90.0));
+    for (int step = 0; step < steps; step++) {
+        if (ds * fabs(t[n]) > lcap)
+            ds = lcap / fabs(t[n]);
         for (int i = 0; i <= n; i++)
             zp[i] = zn[i] = z[i] + ds * t[i];
         int ok = 0, its = 0;
@@ -220,7 +232,10 @@ int ko_branch_follow(const ko_model *m, double th0, double fq0, double th1,
             cosang += t[i] * tn[i] / b.s2[i];
         }
         dist = sqrt(dist + (zn[n] - zp[n]) * (zn[n] - zp[n]));
-        if (dist > 0.25 * ds || cosang < 0.97) {
+        /* ... and lambda' may not fall to less than half in one step
+         * unless the step is already short: a fold's turn is resolved */
+        if (dist > 0.25 * ds || cosang < 0.97 ||
+            (tn[n] > 0.0 && tn[n] < 0.5 * t[n] && ds > 1e-3)) {
             if ((ds *= 0.5) < 1e-7)
                 return KO_FOLLOW_LOST;
             continue;
@@ -275,4 +290,23 @@ int ko_lattice_guess(const ko_model *m, int j, const double *base,
         x[i] = lb[i] + (0.1 + 0.8 * (u - floor(u))) * (ub[i] - lb[i]);
     }
     return c == 0;
+}
+
+int ko_branch_follow(const ko_model *m, double th0, double fq0, double th1,
+                     double fq1, const double *x0, const double *w,
+                     const double *lb, const double *ub,
+                     const ko_solver_opts *opts, double *x,
+                     ko_solve_info *info, double *theta_fold)
+{
+    long nfev = 0;
+    ko_solve_info own;
+    memset(&own, 0, sizeof own);
+    own.residual = HUGE_VAL;
+    own.reason = KO_REASON_STALLED;
+    int rc = follow(m, th0, fq0, th1, fq1, x0, w, lb, ub, opts, x, &own,
+                    theta_fold, &nfev);
+    /* every path reports its work: the arclength residuals count */
+    own.nfev += (int)nfev;
+    *info = own;
+    return rc;
 }

@@ -215,6 +215,10 @@ static int jump(const ko_model *m, double th, double f, const double *w,
 {
     const int nx = m->cls->nx;
     double xp[KO_MAX_X];
+    ko_solver_opts lo = *opts; /* ten starts: a bounded budget each */
+    if (lo.assembly_iter > 100)
+        lo.assembly_iter = 100;
+    opts = &lo;
     predict(nx, h, th, lb, ub, xp);
     for (int start = 0; start < JUMP_STARTS + 2; start++) {
         ko_solve_info pol;
@@ -417,6 +421,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                  * lies beyond the model, and shorter steps only approach
                  * the angle where it leaves. */
                 history hh = hist; /* the sub-steps' own history */
+                double sub_fold = NAN; /* a fold a sub-step's check met */
                 const state *b = &hh.s[hh.n - 1];
                 const double t0 = b->theta, f0 = b->fq;
                 double h = 0.5 * (th - t0), tb = t0;
@@ -440,10 +445,26 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                     if (sub.converged && hh.n >= 2 &&
                         off_branch(nx, &hh, t1, xps, x)) {
                         /* perhaps across a fold: the arclength path from
-                         * the last sub-step below tells */
-                        sub.converged = 0;
-                        sub.reason = KO_REASON_STALLED;
-                        break;
+                         * the last sub-step tells; a path that loses the
+                         * branch leaves the sub-step's root standing */
+                        const state *e = &hh.s[hh.n - 1];
+                        double xf[KO_MAX_X], thf = NAN;
+                        ko_solve_info fi;
+                        rc = ko_branch_follow(m, e->theta, e->fq, t1, f1, e->x,
+                                              w, lb, ub, &opts, xf, &fi, &thf);
+                        if (rc < 0)
+                            return abort_sweep(rc, frames, theta, fq, fq0, k,
+                                               n);
+                        st.nfev += fi.nfev;
+                        if (rc == KO_FOLLOW_FOLD) {
+                            its += fi.iterations;
+                            sub.converged = 0;
+                            sub.reason = KO_REASON_FOLD;
+                            sub_fold = thf;
+                            break;
+                        }
+                        if (rc == KO_FOLLOW_REACHED)
+                            memcpy(x, xf, (size_t)nx * sizeof *x);
                     }
                     if (sub.converged) {
                         hist_push(&hh, t1, f1, x, nx);
@@ -470,12 +491,17 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                     info.reason != KO_REASON_NEG_CONTACT &&
                     info.reason != KO_REASON_NEG_LIGAMENT) {
                     /* Shorter steps did not reach the frame: follow the
-                     * branch by arclength from the last solved state. */
+                     * branch by arclength from the last solved state
+                     * (unless a sub-step's path already met a fold). */
                     const state *e = &hh.s[hh.n - 1];
-                    double xf[KO_MAX_X], thf = NAN;
+                    double xf[KO_MAX_X], thf = sub_fold;
                     ko_solve_info fi;
-                    rc = ko_branch_follow(m, e->theta, e->fq, th, f, e->x, w,
-                                          lb, ub, &opts, xf, &fi, &thf);
+                    memset(&fi, 0, sizeof fi);
+                    rc = !isnan(sub_fold)
+                             ? KO_FOLLOW_FOLD
+                             : ko_branch_follow(m, e->theta, e->fq, th, f,
+                                                e->x, w, lb, ub, &opts, xf, &fi,
+                                                &thf);
                     if (rc < 0)
                         return abort_sweep(rc, frames, theta, fq, fq0, k, n);
                     if (rc == KO_FOLLOW_REACHED) {
@@ -484,6 +510,8 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                         its += fi.iterations;
                         st.nfev += fi.nfev;
                     } else if (rc == KO_FOLLOW_FOLD) {
+                        its += fi.iterations;
+                        st.nfev += fi.nfev;
                         fold = thf;
                         st.folds++;
                         if (isnan(st.first_fold))
@@ -518,10 +546,9 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
         }
         store(m, &frames[k], th, fp, f, x, &info, its, &fctx);
         frames[k].fold_theta = fold;
-        if (info.reason == KO_REASON_FOLD)
-            pending_fold = fold;
-        else if (info.converged)
-            pending_fold = NAN;
+        /* a fold the sweep could not jump across names the next frame
+         * only (a frame solved later is a fresh assembly) */
+        pending_fold = info.reason == KO_REASON_FOLD ? fold : (double)NAN;
         st.iterations += its;
         if (info.converged) {
             st.nconverged++;
