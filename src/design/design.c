@@ -256,7 +256,7 @@ static void scale_forces(const ko_model_class *cls, double *x, double by)
  * designs evaluated before.  Returns 1 with x the root for v, 0 when the
  * path could not be followed, or < 0 (no memory, a fatal model error).
  */
-enum { HOMOTOPY_SOLVES = 48, OVERLAP_STRIDE = 15 };
+enum { HOMOTOPY_SOLVES = 48, OVERLAP_STRIDE = 30 };
 
 static int assemble_homotopy(const ko_problem *p, const double *v,
                              ko_design_ws *ws, const ko_solver_opts *so,

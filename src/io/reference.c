@@ -145,7 +145,7 @@ static const key_row design_rows[] = {
      "sign changes than the nominal one"},
     {"design.constraints.overlap", "cm", "no",
      "how far the patellar surface may pass into the femoral one "
-     "anywhere, checked every 15th frame and the last of a sweep that "
+     "anywhere, checked every 30th frame and the last of a sweep that "
      "converged throughout (default 0.001; hinged model only): margin "
      "column overlap_margin, reason surfaces_overlap"},
     {"design.constraints.branch_jump", "", "no",
