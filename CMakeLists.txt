@@ -11,6 +11,7 @@ endif()
 include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS C)
+find_package(Threads REQUIRED) # the search's writer thread
 pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
 # The outer optimizers: NLopt (its CMake config is installed by Debian) and
 # Ipopt (EPL; through pkg-config).
@@ -38,7 +39,7 @@ target_include_directories(kneeopt
   PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(kneeopt PRIVATE ${KNEEOPT_WARNINGS} -ffp-contract=off)
 target_compile_definitions(kneeopt PRIVATE _POSIX_C_SOURCE=200809L)
-target_link_libraries(kneeopt PUBLIC OpenMP::OpenMP_C PkgConfig::YAML m
+target_link_libraries(kneeopt PUBLIC OpenMP::OpenMP_C Threads::Threads PkgConfig::YAML m
                       PRIVATE NLopt::nlopt PkgConfig::IPOPT)
 
 # ---------------------------------------------------------------- CLI

@@ -24,6 +24,7 @@
 #include <time.h>
 
 #include "support/cli_run.h"
+#include "support/store_text.h"
 
 #define DESIGN KO_SOURCE_DIR "/problems/hinge_design.yaml"
 
@@ -149,16 +150,7 @@ static int run_optimize(const char *dir, const char *threads,
 
 static int log_lines(const char *dir)
 {
-    char p[512];
-    snprintf(p, sizeof p, "%s/evaluations.log", dir);
-    FILE *f = fopen(p, "r");
-    int n = 0, c;
-    if (!f)
-        return 0;
-    while ((c = fgetc(f)) != EOF)
-        n += c == '\n';
-    fclose(f);
-    return n;
+    return store_lines(dir);
 }
 
 /* Starts a run and sends sig once its log holds some evaluations. */
@@ -236,9 +228,10 @@ front_is_the_same_for_one_and_two_threads_and_after_a_kill(void **state)
     char *pr = read_in(di, "pareto.csv");
     assert_string_equal(p1, pr);
 
-    /* a log cut in the middle of a line (a crash mid-write) resumes too */
+    /* a store cut in the middle of a block (a crash mid-write) resumes
+     * too, and evaluations.csv is cut back to match it */
     char logp[400];
-    snprintf(logp, sizeof logp, "%s/evaluations.log", d1);
+    snprintf(logp, sizeof logp, "%s/evaluations.bin", d1);
     FILE *f = fopen(logp, "r+");
     fseek(f, 0, SEEK_END);
     long len = ftell(f);
@@ -247,6 +240,9 @@ front_is_the_same_for_one_and_two_threads_and_after_a_kill(void **state)
     assert_int_equal(run_optimize(d1, "2", "6000", 1), 0);
     char *pc = read_in(d1, "pareto.csv");
     assert_string_equal(p1, pc);
+    char *ec = read_in(d1, "evaluations.csv");
+    assert_string_equal(e1, ec);
+    free(ec);
 
     /* a kill before the first batch: a log with its header only, or (had
      * the header not reached the disk) an empty one; --resume starts the
@@ -255,18 +251,24 @@ front_is_the_same_for_one_and_two_threads_and_after_a_kill(void **state)
         char de[300], lg[400];
         snprintf(de, sizeof de, "%s/early%d", tmpdir, variant);
         assert_int_equal(mkdir(de, 0777), 0);
-        snprintf(lg, sizeof lg, "%s/evaluations.log", de);
+        snprintf(lg, sizeof lg, "%s/evaluations.bin", de);
         if (variant == 0 || variant == 2) {
-            char *full = read_in(d2, "evaluations.log");
-            char *second = strchr(full, '\n') + 1;
-            char *third = strchr(second, '\n') + 1;
-            /* fingerprint and header lines, or the header cut short */
-            *(variant == 0 ? third : second + 10) = '\0';
-            write_file(lg, full);
-            free(full);
+            /* the fingerprint block, or that block cut short */
+            long long hend = store_block_end(d2, 0);
+            assert_true(hend > 50);
+            char src[400];
+            snprintf(src, sizeof src, "%s/evaluations.bin", d2);
+            FILE *in = fopen(src, "rb"), *out = fopen(lg, "wb");
+            char buf[8192];
+            size_t want = (size_t)(variant == 0 ? hend : hend - 10);
+            assert_true(want <= sizeof buf);
+            assert_int_equal(fread(buf, 1, want, in), want);
+            fwrite(buf, 1, want, out);
+            fclose(in);
+            fclose(out);
         } else if (variant == 1) {
             write_file(lg, "");
-        } /* variant 3: no log at all */
+        } /* variant 3: no store at all */
         assert_int_equal(run_optimize(de, "2", "6000", 1), 0);
         char *pe = read_in(de, "pareto.csv");
         assert_string_equal(p1, pe);
@@ -293,7 +295,8 @@ static void every_pareto_row_reproduces_with_evaluate(void **state)
     assert_non_null(p);
     static const char *const keys[] = {"hinge.x", "hinge.y", "ligament.length",
                                        "shape.distal", "shape.trochlea"};
-    int cols[5], cma = csv_column(p, "ma_eff_mean"), cfr = csv_column(p, "Fr_max");
+    int cols[5], cma = csv_column(p, "ma_eff_mean"),
+                 cfr = csv_column(p, "Fr_max");
     for (int k = 0; k < 5; k++)
         assert_true((cols[k] = csv_column(p, keys[k])) >= 0);
     int rows = 0;

@@ -31,6 +31,7 @@
 #include <time.h>
 
 #include "support/cli_run.h"
+#include "support/store_text.h"
 
 #define DESIGN KO_SOURCE_DIR "/problems/hinge_design.yaml"
 #define BEST_KNOWN_HV 107.63
@@ -114,7 +115,7 @@ static void assert_same_outputs(const char *d1, const char *d2)
 /* Lines of the log that close a round ("# round R end"). */
 static int rounds_logged(const char *dir)
 {
-    char *log = read_in(dir, "evaluations.log");
+    char *log = store_text(dir);
     int n = 0;
     for (const char *s = log; s && (s = strstr(s, " end\n")); s++)
         n++;
@@ -392,44 +393,56 @@ static void problem_file_optimizer_section(void **state)
     cli_free(&r);
 }
 
-/* Removes line `drop` (1-based) of a file; returns 0 on success. */
-static int drop_line(const char *path, int drop)
+/* What an edit of the store removes: a line of a marker block that
+ * starts with `line`, or (line NULL) the rows block after the marker
+ * block that contains `after`. */
+typedef struct store_cut {
+    const char *line, *after;
+    int seen, done;
+} store_cut;
+
+/* The first occurrence of text in buf[0, len), or NULL. */
+static unsigned char *find_text(unsigned char *buf, size_t len,
+                                const char *text)
 {
-    char *text = slurp_file(path);
-    if (!text)
-        return -1;
-    FILE *f = fopen(path, "wb");
-    int line = 1;
-    for (const char *s = text; *s; line++) {
-        const char *nl = strchr(s, '\n');
-        size_t len = nl ? (size_t)(nl - s + 1) : strlen(s);
-        if (line != drop)
-            fwrite(s, 1, len, f);
-        s += len;
-    }
-    fclose(f);
-    free(text);
-    return 0;
+    size_t n = strlen(text);
+    for (size_t i = 0; i + n <= len; i++)
+        if (!memcmp(buf + i, text, n))
+            return buf + i;
+    return NULL;
 }
 
-/* The first line of a file starting with prefix (1-based), or 0. */
-static int find_line(const char *path, const char *prefix, int after)
+static int cut_block(ko_store_block *b, unsigned char *buf, size_t *len,
+                     void *ctx)
 {
-    char *text = slurp_file(path);
-    int line = 1, found = 0;
-    for (const char *s = text; s && *s && !found; line++) {
-        if (line > after && !strncmp(s, prefix, strlen(prefix)))
-            found = line;
-        const char *nl = strchr(s, '\n');
-        s = nl ? nl + 1 : s + strlen(s);
+    store_cut *c = ctx;
+    if (c->done)
+        return 0;
+    if (b->type == KO_STORE_MARKER && c->line) {
+        unsigned char *at = find_text(buf, *len, c->line);
+        if (at) {
+            unsigned char *nl = memchr(at, '\n', *len - (size_t)(at - buf));
+            size_t cut = (size_t)(nl - at) + 1;
+            memmove(at, at + cut, *len - (size_t)(at - buf) - cut);
+            *len -= cut;
+            c->done = 1;
+        }
+        return 0;
     }
-    free(text);
-    return found;
+    if (b->type == KO_STORE_MARKER && !c->line &&
+        find_text(buf, *len, c->after))
+        c->seen = 1;
+    if (b->type == KO_STORE_ROWS && c->seen) {
+        c->done = 1;
+        return 1;
+    }
+    return 0;
 }
 
 /* Regression (review of issue 7): an edited log resumed with exit 0 and
  * another front: a task line deleted, a row of a closed round deleted.
- * Both must be refused, naming the log. */
+ * Both must be refused, naming the store, even when the edit comes with
+ * sound checksums. */
 static void edited_log_markers_are_refused_not_mixed(void **state)
 {
     (void)state;
@@ -438,22 +451,19 @@ static void edited_log_markers_are_refused_not_mixed(void **state)
     const char *xr[] = {"--algorithm", "nlopt:cobyla",  "--budget", "900",
                         "--opt",       "subproblems=6", "--resume", NULL};
     for (int variant = 0; variant < 2; variant++) {
-        char d[300], log[400];
+        char d[300];
         snprintf(d, sizeof d, "%s/edited%d", tmpdir, variant);
-        snprintf(log, sizeof log, "%s/evaluations.log", d);
         assert_int_equal(run_opt(d, x), 0);
-        int target;
-        if (variant == 0) /* the second task line of round 0 */
-            target = find_line(log, "# round 0 task 1 ", 0);
-        else /* the first row after round 0's end: round 1's first row */
-            target = find_line(log, "# round 0 end", 0) + 1;
-        assert_true(target > 2);
-        assert_int_equal(drop_line(log, target), 0);
+        /* the second task line of round 0, or round 1's rows */
+        store_cut c = {variant == 0 ? "# round 0 task 1 " : NULL,
+                       "# round 0 end", 0, 0};
+        assert_int_equal(store_edit(d, cut_block, &c), 0);
+        assert_true(c.done);
         cli_result r =
             cli_run("optimize", DESIGN, "-o", d, "-q", "--no-curves", xr[0],
                     xr[1], xr[2], xr[3], xr[4], xr[5], xr[6], NULL);
         assert_int_equal(r.status, 2);
-        assert_non_null(strstr(r.err, "evaluations.log"));
+        assert_non_null(strstr(r.err, "evaluations.bin"));
         cli_free(&r);
     }
 }
@@ -485,10 +495,9 @@ static void small_budgets_are_used_and_never_exceeded(void **state)
 static void ipopt_chain_without_a_front_keeps_its_rows(void **state)
 {
     (void)state;
-    char pf[300], d[300], log[400];
+    char pf[300], d[300];
     snprintf(pf, sizeof pf, "%s/infeasible.yaml", tmpdir);
     snprintf(d, sizeof d, "%s/ipopt_infeasible", tmpdir);
-    snprintf(log, sizeof log, "%s/evaluations.log", d);
     /* every design infeasible (the patellar angle never reaches 100 deg),
      * the nominal still assembles; a reference point since the nominal
      * is infeasible */
@@ -504,7 +513,7 @@ static void ipopt_chain_without_a_front_keeps_its_rows(void **state)
     assert_int_equal(r.status, 1);
     assert_non_null(strstr(r.err, "none of the"));
     cli_free(&r);
-    char *text = slurp_file(log);
+    char *text = store_text(d);
     assert_non_null(text);
     int chain = 0;
     for (const char *s = strstr(text, " g "); s; s = strstr(s + 1, " g ")) {

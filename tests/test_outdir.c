@@ -5,9 +5,10 @@
  * What broke: two `optimize` runs into one directory both exited 0 in 12
  * of 76 races and left a log matching neither; `--resume` against a live
  * run duplicated rows; the overwrite guard looked only for
- * evaluations.log, so a run into a directory with a shipped pareto.csv
- * replaced it; a killed run's `*.tmp.*` files stayed for ever; `study -o`
- * into a used directory mixed stale case files with the new summary.
+ * evaluations.log (now evaluations.bin), so a run into a directory with a
+ * shipped pareto.csv replaced it; a killed run's `*.tmp.*` files stayed for
+ * ever; `study -o` into a used directory mixed stale case files with the new
+ * summary.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -21,6 +22,7 @@
 
 #include "support/cli_run.h"
 #include "support/spawn_run.h"
+#include "support/store_text.h"
 
 #define DESIGN KO_SOURCE_DIR "/problems/hinge_design.yaml"
 #define STUDY KO_SOURCE_DIR "/problems/thesis_hinge_ap.yaml"
@@ -84,15 +86,14 @@ static void two_runs_into_one_directory_never_both_succeed(void **state)
         assert_true(strstr(loser, "is in use: process ") ||
                     strstr(loser, "already holds a run"));
         free(loser);
-        char *log = read_in(dir, "evaluations.log"),
-             *json = read_in(dir, "run.json");
+        char *log = store_text(dir), *json = read_in(dir, "run.json");
         assert_non_null(log);
         assert_non_null(json);
         assert_non_null(strstr(log, r1 == 0 ? "seed=1 " : "seed=2 "));
         assert_non_null(
             strstr(json, r1 == 0 ? "\"seed\": 1," : "\"seed\": 2,"));
         assert_non_null(strstr(json, "\"evaluations\": 300,"));
-        assert_int_equal(lines_of(log), 302); /* fingerprint, header, rows */
+        assert_int_equal(lines_of(log), 301);          /* fingerprint, rows */
         assert_false(exists_in(dir, ".kneeopt.lock")); /* released */
         free(log);
         free(json);
@@ -105,17 +106,22 @@ static void two_runs_into_one_directory_never_both_succeed(void **state)
                            "--threads", "1", "--no-curves", "-q", NULL);
     assert_int_equal(r.status, 0);
     cli_free(&r);
-    full = read_in(base, "evaluations.log");
-    char *cut = full;
-    for (int k = 0; k < 12; k++) /* fingerprint, header, 10 rows */
-        cut = strchr(cut, '\n') + 1;
-    *cut = '\0';
+    /* the store cut after its first blocks (fingerprint, texts, rows) */
+    char bp[400];
+    snprintf(bp, sizeof bp, "%s/" KO_STORE_FILE, base);
+    full = slurp_file(bp);
+    long long cut = store_block_end(base, 2);
+    assert_non_null(full);
+    assert_true(cut > 0);
     for (int race = 0; race < 20; race++) {
         char dir[300], p[400];
         snprintf(dir, sizeof dir, "%s/rrace%02d", tmpdir, race);
         mkdir(dir, 0777);
-        snprintf(p, sizeof p, "%s/evaluations.log", dir);
-        write_file(p, full);
+        snprintf(p, sizeof p, "%s/" KO_STORE_FILE, dir);
+        FILE *f = fopen(p, "wb");
+        assert_non_null(f);
+        assert_int_equal(fwrite(full, 1, (size_t)cut, f), (size_t)cut);
+        fclose(f);
         const char *a[] = {"optimize",    DESIGN, "-o",        dir,
                            "--budget",    "800",  "--threads", "1",
                            "--no-curves", "-q",   "--resume",  NULL};
@@ -125,11 +131,11 @@ static void two_runs_into_one_directory_never_both_succeed(void **state)
          * resuming a finished run */
         assert_true((r1 == 0 || r1 == 2) && (r2 == 0 || r2 == 2));
         assert_true(r1 == 0 || r2 == 0);
-        char *log = read_in(dir, "evaluations.log");
-        const char *l = strchr(strchr(log, '\n') + 1, '\n') + 1;
+        char *log = store_text(dir);
+        const char *l = strchr(log, '\n') + 1; /* after the fingerprint */
         long expect = 0;
         for (; *l; l = strchr(l, '\n') + 1, expect++)
-            assert_int_equal(strtol(l, NULL, 10), expect);
+            assert_int_equal(strtol(l + 4, NULL, 10), expect); /* "row N" */
         assert_int_equal(expect, 800);
         free(log);
     }
@@ -159,10 +165,10 @@ static void wait_for_rows(const char *dir, pid_t pid)
 {
     struct timespec ts = {0, 2000000};
     for (int i = 0; i < 5000; i++) {
-        char *log = read_in(dir, "evaluations.log");
+        char *log = store_text(dir);
         int n = lines_of(log);
         free(log);
-        if (n > 3)
+        if (n > 2)
             return;
         assert_int_equal(waitpid(pid, NULL, WNOHANG), 0); /* still running */
         nanosleep(&ts, NULL);
@@ -197,11 +203,11 @@ static void resume_of_a_live_run_is_refused_naming_its_pid(void **state)
     kill(pid, SIGINT);
     assert_int_equal(wait_exit(pid), 130);
     /* no row twice: the indices run 0, 1, 2, ... */
-    char *log = read_in(dir, "evaluations.log");
-    const char *l = strchr(strchr(log, '\n') + 1, '\n') + 1;
+    char *log = store_text(dir);
+    const char *l = strchr(log, '\n') + 1; /* after the fingerprint */
     long expect = 0;
     for (; *l; l = strchr(l, '\n') + 1, expect++)
-        assert_int_equal(strtol(l, NULL, 10), expect);
+        assert_int_equal(strtol(l + 4, NULL, 10), expect); /* "row N" */
     assert_true(expect > 0);
     free(log);
 }

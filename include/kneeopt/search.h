@@ -59,6 +59,10 @@ typedef struct ko_search_progress {
 typedef void (*ko_search_progress_fn)(void *ctx, const ko_search_progress *pr);
 
 /* Options of a search (`kneeopt optimize`). */
+/* Up to this budget a search keeps evaluations.csv unless told not to
+ * (about 230 bytes a design on disk, against 37-47 in the store). */
+#define KO_SEARCH_CSV_AUTO 1000000
+
 typedef struct ko_search_opts {
     const char *algorithm;       /* a name of ko_search_algorithms();
                                     NULL = "sobol" */
@@ -75,6 +79,12 @@ typedef struct ko_search_opts {
     int resume;                  /* continue the run found in dir */
     int force;                   /* replace the outputs of an earlier run
                                     in dir (else such a dir is refused) */
+    int truncate_damaged;        /* with resume: a damaged store block
+                                    ends the store there (the designs
+                                    after it are evaluated again) instead
+                                    of failing */
+    int csv;                     /* evaluations.csv: 1 kept, -1 not, 0
+                                    when budget <= KO_SEARCH_CSV_AUTO */
     const char *dir;             /* output directory */
     int curves;                  /* write the Pareto designs' curves */
     const char *command;         /* the command line, for run.json */
@@ -94,9 +104,12 @@ typedef struct ko_search_result {
     double ref[KO_MAX_OBJ]; /* hypervolume reference, objectives' sense */
     double seconds;         /* wall time of this process */
     int interrupted;        /* 1 if stopped before the budget */
-    uint64_t resumed_from;  /* designs found in the log on --resume */
+    uint64_t resumed_from;  /* designs found in the store on --resume */
     uint64_t infeasible[KO_DREASON_COUNT]; /* infeasible designs by
                                               reason (ko_dreason_token) */
+    int csv;                /* 1 if evaluations.csv was kept */
+    int repaired;           /* 1 if --truncate-damaged cut the store at a
+                               damaged block (resumed_from designs kept) */
 } ko_search_result;
 
 /* The valid --algorithm names, comma-separated, for messages and help. */
@@ -107,10 +120,11 @@ int ko_search_algorithm_check(const char *name);
 
 /*
  * Runs a design-space search and writes into opts->dir (atomically):
- * pareto.csv, evaluations.csv, run.json, front.svg and curves/ (see
- * `kneeopt optimize --help`), with evaluations.log as the append-only
-  * record that --resume continues from.  While it runs those outputs are
- * rewritten about every opts->refresh_seconds, between batches.
+ * pareto.csv, run.json, front.svg and curves/ (see `kneeopt optimize
+ * --help`), with evaluations.bin as the record that --resume continues
+ * from and evaluations.csv (opts->csv) growing with it batch by batch.
+ * While it runs the other outputs are rewritten about every
+ * opts->refresh_seconds, between batches.
  *
  * One run per directory: the run holds an exclusive lock on
  * DIR/.kneeopt.lock (flock) from start to end; another process holding it

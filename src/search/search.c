@@ -10,11 +10,15 @@
  * on which designs were evaluated, not on thread counts, batch sizes or
  * interruptions.
  *
- * The evaluation log (evaluations.log) is append-only, one CSV line per
- * design in index order, every number with 17 significant digits so that
- * it reads back bit for bit; it is flushed after every batch and synced to
- * disk every few seconds.  After a kill -9 its last line may be cut: a
- * resumed run drops it and re-evaluates from there.
+ * The record of a run is the evaluation store (evaluations.bin,
+ * search/store.h): checksummed binary blocks, one per batch, every number
+ * bit for bit, 36-47 bytes a design on the hinged design problem.  A
+ * writer thread encodes each batch (and formats evaluations.csv, when the
+ * run keeps it) while the workers evaluate the next, and pushes it to the
+ * kernel; the store is synced to disk every few seconds.  After a kill -9
+ * its last block may be cut: --resume drops it and re-evaluates from
+ * there.  A damaged block before the end stops the resume (exit 2) with
+ * its file and block, unless --truncate-damaged cuts the store there.
  */
 #include "kneeopt/search.h"
 #include "search/proposer.h"
@@ -28,9 +32,11 @@
 #include "io/frames.h"
 #include "plot/svgplot.h"
 #include "io/clock.h"
+#include "search/store.h"
 
 #include <dirent.h>
 #include <errno.h>
+#include <pthread.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -39,7 +45,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#define LOG_MAGIC "# kneeopt evaluation log v1"
+#define LOG_MAGIC "# kneeopt evaluation store v2"
 enum { SAMPLE_MAX = 4000 }; /* front.svg's feasible designs drawn */
 
 typedef struct run {
@@ -57,12 +63,15 @@ typedef struct run {
     ko_design_eval nominal;
     double ref_min[KO_MAX_OBJ]; /* reference point, minimisation space */
     uint64_t total, done, feasible;
-    uint64_t resumed_from; /* designs read back from the log */
+    uint64_t resumed_from; /* designs read back from the store */
+    ko_store_layout layout;
+    ko_store_dict dict; /* the store's detail texts */
+    int csv;            /* 1: keep evaluations.csv */
     /* front.svg's sample of the feasible designs (first two objectives),
-     * kept here rather than read back from the log at the end: every
+     * kept here rather than read back from the store at the end: every
      * stride-th feasible design in order; when it fills, every other one
      * is dropped and the stride doubles.  It depends only on the order of
-     * the designs, so a resumed run (whose replay takes the logged ones
+     * the designs, so a resumed run (whose replay takes the stored ones
      * in order) draws the same sample as an uninterrupted one. */
     double *sample; /* SAMPLE_MAX pairs */
     size_t nsample;
@@ -82,7 +91,7 @@ static const char *dpath(run *r, const char *name)
     return r->path;
 }
 
-/* Design i (of the log) in the problem's units. */
+/* Design i (of the store) in the problem's units. */
 static int design_point(const run *r, uint64_t i, double *v)
 {
     if (r->pc->design_at)
@@ -127,11 +136,11 @@ static void fingerprint(const run *r, char *buf, size_t len)
         snprintf(budget, sizeof budget, "budget=%llu ",
                  (unsigned long long)r->o->budget);
     int n = snprintf(buf, len,
-                     "%s problem_hash=%016llx algorithm=%s seed=%llu "
-                     "%snvars=%d nobj=%d",
-                     LOG_MAGIC, r->p->hash, r->pc->name(r->prop),
-                     (unsigned long long)r->o->seed, budget, r->d->nvars,
-                     r->d->nobj);
+                     "%s version=%s problem_hash=%016llx algorithm=%s "
+                     "seed=%llu %snvars=%d nobj=%d",
+                     LOG_MAGIC, KO_VERSION_STRING, r->p->hash,
+                     r->pc->name(r->prop), (unsigned long long)r->o->seed,
+                     budget, r->d->nvars, r->d->nobj);
     /* the options change the designs proposed: they are part of it, in a
      * canonical form (the last of a key, keys in order, numbers as
      * numbers), so that a resume may give them in another order or
@@ -234,25 +243,6 @@ static double hypervolume(const run *r)
     return hv;
 }
 
-/* Splits a CSV line of the log into fields (no quoted commas occur
- * before the last field, `detail`, which may be quoted). */
-static int split_fields(char *line, char **fields, int max)
-{
-    int n = 0;
-    char *s = line;
-    while (n < max) {
-        fields[n++] = s;
-        if (*s == '"')
-            break; /* the quoted detail: the rest of the line */
-        char *c = strchr(s, ',');
-        if (!c)
-            break;
-        *c = '\0';
-        s = c + 1;
-    }
-    return n;
-}
-
 /* A feasible design into front.svg's sample (see run.sample). */
 static void sample_add(run *r, const double *obj)
 {
@@ -292,7 +282,7 @@ static int take(run *r, const double *v, int feasible, int reason,
     return st;
 }
 
-/* A logged row parsed back: its design, feasibility and objectives. */
+/* A logged row read back: its design, feasibility and objectives. */
 typedef struct logged {
     double v[KO_MAX_DVARS];
     int feasible;
@@ -300,43 +290,119 @@ typedef struct logged {
     double obj[KO_MAX_OBJ];
 } logged;
 
-/* Reads an existing log for --resume: checks its fingerprint, rebuilds the
- * archive from its rows and cuts a partial last line (for a proposer with
- * rounds: every row after its last marker). */
-static int resume_log(run *r)
+/* Adds the texts of a 'D' block; KO_ERR_INPUT if they are not as many
+ * as it says, each ended by a NUL. */
+static int dict_block(ko_store_dict *d, const ko_store_block *b)
 {
-    const char *path = dpath(r, "evaluations.log");
-    FILE *f = fopen(path, "r+");
-    if (!f) {
-        if (errno == ENOENT)
-            return 1; /* killed before the log existed: start afresh */
-        snprintf(r->err, r->errlen, "--resume: cannot open %s: %s", path,
-                 strerror(errno));
-        return KO_ERR_IO;
+    const char *s = (const char *)b->payload, *e = s + b->len;
+    uint32_t k = 0;
+    for (; k < b->rows && s < e; k++) {
+        const char *z = memchr(s, 0, (size_t)(e - s));
+        if (!z || z == s)
+            return KO_ERR_INPUT;
+        if (ko_store_dict_add(d, s, (size_t)(z - s)) != KO_OK)
+            return KO_ERR_NOMEM;
+        s = z + 1;
     }
-    char want[4096], *line = NULL;
-    size_t cap = 0, npend = 0, pcap = 0;
+    return k == b->rows && s == e && k > 0 ? KO_OK : KO_ERR_INPUT;
+}
+
+/* Where a store read back ends: the last block that closes what it
+ * holds (a batch; for a proposer with rounds, a round's last marker). */
+typedef struct good_point {
+    int repaired;     /* --truncate-damaged cut a damaged store here */
+    long long end;    /* bytes */
+    uint64_t csv_len; /* evaluations.csv's length there */
+    size_t ndict;     /* detail texts before it */
+} good_point;
+
+/* 1 if the fingerprint text p[0, n) names a budget. */
+static int memmem_budget(const unsigned char *p, size_t n)
+{
+    static const char key[] = " budget=";
+    for (size_t i = 0; i + sizeof key - 1 <= n; i++)
+        if (!memcmp(p + i, key, sizeof key - 1))
+            return 1;
+    return 0;
+}
+
+/* The message for a damaged store: what and where, and the repair. */
+static int damage(run *r, const char *path, const char *what,
+                  const good_point *g)
+{
+    snprintf(r->err, r->errlen,
+             "--resume: %s\n  the store is damaged before its end, so it "
+             "cannot be trusted past it.  Its first %llu designs (%lld "
+             "bytes) are sound: to keep them and evaluate the rest again, "
+             "run the same command with --resume --truncate-damaged (or "
+             "move %s away and start afresh)",
+             what, (unsigned long long)r->done, g->end, path);
+    return KO_ERR_INPUT;
+}
+
+/* Reads the store for --resume: checks its fingerprint and every block,
+ * rebuilds the archive from its rows (for a proposer with rounds: the
+ * rows up to its last closed round) and says where it ends soundly in
+ * *g.  Returns KO_OK, 1 (no store, or killed before its first block: start
+ * afresh), or a status with a message. */
+static int resume_store(run *r, good_point *g)
+{
+    const char *path = dpath(r, KO_STORE_FILE);
+    char pathc[1024];
+    snprintf(pathc, sizeof pathc, "%s", path);
+    ko_store_reader *rd;
+    char want[4096], why[256], what[1400];
+    int st = ko_store_reader_open(pathc, &rd, what, sizeof what);
+    if (st != KO_OK) {
+        if (st != 1)
+            snprintf(r->err, r->errlen, "--resume: %s", what);
+        return st;
+    }
+    size_t npend = 0, pcap = 0;
     logged *pend = NULL; /* rows of the round not yet closed by a marker */
     char **marks = NULL; /* its marker lines so far */
     size_t nmarks = 0;
-    ssize_t len;
-    long good_end = 0;
-    int st = KO_OK, lineno = 0, complete = 0;
+    int torn = 0, header = 0;
+    ko_store_block b;
+    memset(g, 0, sizeof *g);
     fingerprint(r, want, sizeof want);
-    while ((len = getline(&line, &cap, f)) > 0) {
-        lineno++;
-        if (line[len - 1] != '\n')
-            break; /* a line cut by a crash: dropped */
-        complete++;
-        line[len - 1] = '\0';
-        if (lineno == 1) {
-            if (strcmp(line, want) != 0) {
+    while (st == KO_OK) {
+        int got = ko_store_read(rd, &b, &torn, what, sizeof what);
+        if (got == 0)
+            break;
+        if (got == KO_ERR_INPUT) {
+            if (r->o->truncate_damaged) {
+                st = 2; /* cut at the last good point below */
+                break;
+            }
+            st = damage(r, pathc, what, g);
+            break;
+        }
+        if (got < 0) {
+            snprintf(r->err, r->errlen, "--resume: %s", what);
+            st = got;
+            break;
+        }
+        if (b.number == 0 || b.type == KO_STORE_FINGERPRINT) {
+            size_t fl = strnlen((const char *)b.payload, b.len);
+            const char *nl = memchr(b.payload, '\n', b.len);
+            if (nl)
+                fl = (size_t)(nl - (const char *)b.payload);
+            if (b.number != 0 || b.type != KO_STORE_FINGERPRINT) {
+                st = damage(r, pathc,
+                            b.number ? "a second fingerprint block"
+                                     : "the first block is no fingerprint",
+                            g);
+                break;
+            }
+            if (fl != strlen(want) || memcmp(b.payload, want, fl)) {
                 snprintf(r->err, r->errlen,
-                         "--resume: %s:1: the log was "
-                         "written for another problem or other options\n"
-                         "  log:  %s\n  this: %s%s",
-                         path, line, want,
-                         strstr(line, " budget=")
+                         "--resume: %s: the store was written for another "
+                         "problem, other options or another version of "
+                         "kneeopt\n  store: %.*s\n  this:  %s%s",
+                         pathc, (int)(fl < 2000 ? fl : 2000),
+                         (const char *)b.payload, want,
+                         memmem_budget(b.payload, fl)
                              ? "\n(a grid's or Latin hypercube's designs "
                                "depend on --budget: resume it with its "
                                "own; a sobol run may be extended with a "
@@ -345,30 +411,57 @@ static int resume_log(run *r)
                 st = KO_ERR_INPUT;
                 break;
             }
-        } else if (lineno > 2 && line[0] == '#') {
-            /* a round's marker; the round counts once its closing
+            header = 1;
+            g->end = b.end;
+            g->csv_len = b.csv_len;
+            continue;
+        }
+        if (b.type == KO_STORE_DETAIL) {
+            if (b.first != r->dict.n + 1 ||
+                (st = dict_block(&r->dict, &b)) == KO_ERR_INPUT) {
+                snprintf(what, sizeof what,
+                         "%s: block %llu: detail texts %llu.. out of order "
+                         "or not as many as it says",
+                         pathc, (unsigned long long)b.number,
+                         (unsigned long long)b.first);
+                st = r->o->truncate_damaged ? 2 : damage(r, pathc, what, g);
+                break;
+            }
+            continue;
+        }
+        if (b.type == KO_STORE_MARKER) {
+            /* a round's markers; the round counts once its closing
              * "... end" line is read: its rows, then its markers */
             if (!r->pc->rounds || !r->pc->restore) {
                 snprintf(r->err, r->errlen,
-                         "--resume: %s:%d: a marker line in the log of a "
-                         "search without rounds",
-                         path, lineno);
+                         "--resume: %s: block %llu: a round marker in the "
+                         "store of a search without rounds",
+                         pathc, (unsigned long long)b.number);
                 st = KO_ERR_INPUT;
                 break;
             }
-            char *copy = strdup(line);
-            char **nm = realloc(marks, (nmarks + 1) * sizeof *nm);
-            if (!copy || !nm) {
-                free(copy);
-                if (nm)
-                    marks = nm;
-                st = KO_ERR_NOMEM;
-                break;
+            int closed = 0;
+            const char *s = (const char *)b.payload, *e = s + b.len;
+            while (s < e && st == KO_OK) {
+                const char *nl = memchr(s, '\n', (size_t)(e - s));
+                size_t ll = nl ? (size_t)(nl - s) : (size_t)(e - s);
+                char *copy = malloc(ll + 1);
+                char **nm = realloc(marks, (nmarks + 1) * sizeof *nm);
+                if (!copy || !nm) {
+                    free(copy);
+                    if (nm)
+                        marks = nm;
+                    st = KO_ERR_NOMEM;
+                    break;
+                }
+                memcpy(copy, s, ll);
+                copy[ll] = '\0';
+                marks = nm;
+                marks[nmarks++] = copy;
+                closed = ll >= 4 && !memcmp(s + ll - 4, " end", 4);
+                s += ll + (nl != NULL);
             }
-            marks = nm;
-            marks[nmarks++] = copy;
-            size_t ll = strlen(line);
-            if (ll < 4 || strcmp(line + ll - 4, " end") != 0)
+            if (st != KO_OK || !closed)
                 continue;
             uint64_t claimed = 0;
             for (size_t k = 0; k < npend && st == KO_OK; k++)
@@ -377,111 +470,118 @@ static int resume_log(run *r)
             for (size_t k = 0; k < nmarks && st == KO_OK; k++)
                 if ((st = r->pc->restore(r->prop, marks[k], &claimed)) != KO_OK)
                     snprintf(r->err, r->errlen,
-                             "--resume: %s: a marker this run did not "
-                             "write, before line %d: %.80s",
-                             path, lineno, marks[k]);
+                             "--resume: %s: block %llu: a marker this run "
+                             "did not write: %.80s",
+                             pathc, (unsigned long long)b.number, marks[k]);
             if (st == KO_OK && claimed != npend) {
                 snprintf(r->err, r->errlen,
-                         "--resume: %s:%d: this round logged %zu designs "
-                         "but its markers say %llu: the log was edited or "
-                         "damaged",
-                         path, lineno, npend, (unsigned long long)claimed);
+                         "--resume: %s: block %llu: this round stored %zu "
+                         "designs but its markers say %llu: the store was "
+                         "edited or damaged",
+                         pathc, (unsigned long long)b.number, npend,
+                         (unsigned long long)claimed);
                 st = KO_ERR_INPUT;
             }
             npend = 0;
             for (size_t k = 0; k < nmarks; k++)
                 free(marks[k]);
             nmarks = 0;
-            if (st != KO_OK)
-                break;
-            good_end = ftell(f);
+            g->end = b.end;
+            g->csv_len = b.csv_len;
+            g->ndict = r->dict.n;
             continue;
-        } else if (lineno > 2) {
-            char *fld[KO_MAX_DVARS + KO_MAX_OBJ + KO_MAX_CONS + 8];
-            int nf = split_fields(line, fld, (int)(sizeof fld / sizeof fld[0]));
-            int need = 1 + r->d->nvars + 2 + r->d->nobj;
-            char *end;
-            if (nf < need)
-                break;
-            uint64_t expect = r->done + npend;
-            unsigned long long idx = strtoull(fld[0], &end, 10);
-            if (*end || idx != expect) {
-                snprintf(r->err, r->errlen,
-                         "--resume: %s:%d: expected "
-                         "design %llu",
-                         path, lineno, (unsigned long long)expect);
-                st = KO_ERR_INPUT;
-                break;
-            }
-            logged row;
-            for (int j = 0; j < r->d->nvars; j++)
-                row.v[j] = strtod(fld[1 + j], NULL);
-            /* a sampler's design must be its point: a guard against a
-             * log from another sequence */
-            double v[KO_MAX_DVARS];
-            if (r->pc->design_at && idx >= r->total) {
-                snprintf(r->err, r->errlen,
-                         "--resume: %s:%d: the log holds design %llu, more "
-                         "than --budget %llu: give a budget of at least the "
-                         "designs logged (a run is extended, never cut)",
-                         path, lineno, idx, (unsigned long long)r->o->budget);
-                st = KO_ERR_INPUT;
-                break;
-            }
-            if (r->pc->design_at) {
-                if (design_point(r, idx, v) != KO_OK ||
-                    memcmp(v, row.v, (size_t)r->d->nvars * sizeof *v)) {
-                    snprintf(r->err, r->errlen,
-                             "--resume: %s:%d: design "
-                             "%llu differs from this run's",
-                             path, lineno, idx);
-                    st = KO_ERR_INPUT;
+        }
+        /* rows */
+        uint64_t expect = r->done + npend;
+        if (b.first != expect) {
+            snprintf(what, sizeof what,
+                     "%s: block %llu holds designs from %llu; expected %llu",
+                     pathc, (unsigned long long)b.number,
+                     (unsigned long long)b.first, (unsigned long long)expect);
+            st = r->o->truncate_damaged ? 2 : damage(r, pathc, what, g);
+            break;
+        }
+        if (r->pc->design_at && b.rows && b.first + b.rows > r->total) {
+            snprintf(r->err, r->errlen,
+                     "--resume: %s: the store holds design %llu, more than "
+                     "--budget %llu: give a budget of at least the designs "
+                     "stored (a run is extended, never cut)",
+                     pathc, (unsigned long long)(b.first + b.rows - 1),
+                     (unsigned long long)r->o->budget);
+            st = KO_ERR_INPUT;
+            break;
+        }
+        /* the rows wait until the whole block is checked (and, for a
+         * proposer with rounds, until the round is closed) */
+        size_t pos = 0;
+        for (uint32_t k = 0; k < b.rows && st == KO_OK; k++) {
+            ko_design_eval e;
+            uint64_t idx = b.first + k;
+            if (npend == pcap) {
+                pcap = pcap ? 2 * pcap : 1024;
+                logged *np = realloc(pend, pcap * sizeof *np);
+                if (!np) {
+                    st = KO_ERR_NOMEM;
                     break;
                 }
+                pend = np;
             }
-            row.feasible = strcmp(fld[1 + r->d->nvars], "1") == 0;
-            row.reason = KO_DREASON_COUNT; /* a token not known: no count */
-            for (int k = 0; k < KO_DREASON_COUNT; k++)
-                if (!strcmp(fld[2 + r->d->nvars], ko_dreason_token(k)))
-                    row.reason = k;
-            for (int j = 0; j < r->d->nobj; j++)
-                row.obj[j] =
-                    row.feasible ? strtod(fld[3 + r->d->nvars + j], NULL) : 0;
-            if (r->pc->rounds) {
-                if (npend == pcap) {
-                    pcap = pcap ? 2 * pcap : 256;
-                    logged *np = realloc(pend, pcap * sizeof *np);
-                    if (!np) {
-                        st = KO_ERR_NOMEM;
-                        break;
-                    }
-                    pend = np;
-                }
-                pend[npend++] = row;
-                continue; /* good_end stays at the last marker */
-            }
-            if ((st = take(r, row.v, row.feasible, row.reason, row.obj)) !=
-                KO_OK)
+            logged *row = &pend[npend];
+            if (ko_store_row(&b, &pos, &r->layout, &r->dict, row->v, &e, why,
+                             sizeof why) != KO_OK) {
+                snprintf(what, sizeof what,
+                         "%s: block %llu (at byte %lld), design %llu: %s",
+                         pathc, (unsigned long long)b.number, b.offset,
+                         (unsigned long long)idx, why);
+                st = 2;
                 break;
+            }
+            /* (a proposer that makes its designs again from their index
+             * keeps none in memory: row->v is not needed then; the
+             * fingerprint has made sure it is the same sequence) */
+            row->feasible = e.feasible;
+            row->reason = e.reason;
+            memcpy(row->obj, e.obj, sizeof row->obj);
+            npend++;
         }
-        good_end = ftell(f);
+        if (st == KO_OK && pos != b.len) {
+            snprintf(what, sizeof what,
+                     "%s: block %llu (at byte %lld): %u bytes after its "
+                     "%u rows",
+                     pathc, (unsigned long long)b.number, b.offset,
+                     b.len - (unsigned)pos, b.rows);
+            st = 2;
+        }
+        if (st == 2) {
+            /* its checksum holds but its rows do not: nothing of it (or
+             * of its open round) was taken */
+            if (!r->o->truncate_damaged)
+                st = damage(r, pathc, what, g);
+            break;
+        }
+        if (st == KO_OK && !r->pc->rounds) {
+            for (size_t k = 0; k < npend && st == KO_OK; k++)
+                st = take(r, pend[k].v, pend[k].feasible, pend[k].reason,
+                          pend[k].obj);
+            npend = 0;
+            g->end = b.end;
+            g->csv_len = b.csv_len;
+            g->ndict = r->dict.n;
+        }
     }
-    free(line);
+    if (st == 2) { /* --truncate-damaged: cut at the last good point */
+        st = KO_OK;
+        g->repaired = 1;
+    }
+    ko_store_reader_close(rd);
     free(pend);
     for (size_t k = 0; k < nmarks; k++)
         free(marks[k]);
     free(marks);
-    if (st == KO_OK && complete < 2)
-        st = 1; /* no complete header: the run never got going */
-    if (st == KO_OK) {
-        fflush(f);
-        if (ftruncate(fileno(f), good_end) != 0) {
-            snprintf(r->err, r->errlen, "--resume: cannot truncate %s: %s",
-                     path, strerror(errno));
-            st = KO_ERR_IO;
-        }
-    }
-    fclose(f);
+    if (st == KO_OK && !header)
+        st = 1; /* no complete fingerprint: the run never got going */
+    if (st == KO_OK)
+        ko_store_dict_truncate(&r->dict, g->ndict);
     return st;
 }
 
@@ -585,36 +685,6 @@ static int write_run_json(run *r, const char *status, double seconds, double hv)
     return ko_afile_commit(af, r->err, r->errlen);
 }
 
-/* evaluations.csv: the log without its fingerprint line. */
-static int write_evaluations_csv(run *r)
-{
-    char logp[1024];
-    snprintf(logp, sizeof logp, "%s/evaluations.log", r->dir);
-    FILE *in = fopen(logp, "r");
-    if (!in) {
-        snprintf(r->err, r->errlen, "%s: %s", logp, strerror(errno));
-        return KO_ERR_IO;
-    }
-    ko_afile *af;
-    int st = ko_afile_open(dpath(r, "evaluations.csv"), &af, r->err, r->errlen);
-    if (st != KO_OK) {
-        fclose(in);
-        return st;
-    }
-    FILE *out = ko_afile_stream(af);
-    /* the fingerprint and the rounds' markers are '#' lines */
-    int c, skip = 0, bol = 1;
-    while ((c = fgetc(in)) != EOF) {
-        if (bol)
-            skip = c == '#';
-        bol = c == '\n';
-        if (!skip)
-            fputc(c, out);
-    }
-    fclose(in);
-    return ko_afile_commit(af, r->err, r->errlen);
-}
-
 /* "NAME (unit, maximise)": the objective's quantity's unit, per N when
  * divided by the quadriceps force. */
 static void axis_label(const run *r, int i, char *buf, size_t len)
@@ -640,9 +710,9 @@ static void axis_label(const run *r, int i, char *buf, size_t len)
 /* The files and folders a search writes into its directory: what makes a
  * directory "hold a run" (a new run refuses it without --resume or
  * --force) and what --force removes.  Other files (a README) are kept. */
-static const char *const run_outputs[] = {"evaluations.log", "evaluations.csv",
-                                          "pareto.csv",      "run.json",
-                                          "front.svg",       "curves"};
+static const char *const run_outputs[] = {
+    "evaluations.bin", "evaluations.log", "evaluations.csv", "pareto.csv",
+    "run.json",        "front.svg",       "curves"};
 enum { NRUN_OUTPUTS = sizeof run_outputs / sizeof run_outputs[0] };
 
 static int cmp_u64(const void *a, const void *b)
@@ -831,6 +901,267 @@ static int write_front(run *r, ko_design_ws *ws)
     return st;
 }
 
+/* ------------------------------------------------------------ writing */
+
+/* The writer thread: encodes each batch into the store (and formats its
+ * rows into evaluations.csv) while the workers evaluate the next one, so
+ * that no evaluation waits for a row to be written.  One batch is in its
+ * hands at a time; the loop hands over the next only when it is done. */
+typedef struct writer {
+    run *r;
+    ko_store *store;
+    FILE *csv; /* NULL: the run keeps no evaluations.csv */
+    ko_csv c;
+    uint64_t csv_len;
+    pthread_t th;
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+    int started, quit, mu_ready;
+    const ko_prop_batch *item; /* being written, or NULL */
+    uint64_t first;            /* the index of its first design */
+    double last_sync;
+    int st;
+    char csvpath[1024]; /* (not r->path: the loop's thread uses that) */
+    char err[1400];
+} writer;
+
+static int write_batch(writer *w, const ko_prop_batch *b, uint64_t first)
+{
+    run *r = w->r;
+    int st;
+    if (w->csv) {
+        for (size_t i = 0; i < b->n; i++)
+            write_row(r, &w->c, first + i, b->designs + i * (size_t)r->d->nvars,
+                      &b->evals[i]);
+        if (fflush(w->csv) != 0 || w->c.status != KO_OK) {
+            snprintf(w->err, sizeof w->err, "writing %s failed: %s", w->csvpath,
+                     strerror(errno));
+            return KO_ERR_IO;
+        }
+        w->csv_len = (uint64_t)ftello(w->csv);
+    }
+    uint64_t cl = w->csv ? w->csv_len : KO_STORE_NO_CSV;
+    if (b->n && (st = ko_store_put_rows(w->store, first, b->n, b->designs,
+                                        b->evals, cl)) != KO_OK)
+        goto fail;
+    if (b->marker &&
+        (st = ko_store_put(w->store, KO_STORE_MARKER, first + b->n, 0, cl,
+                           b->marker, strlen(b->marker))) != KO_OK)
+        goto fail;
+    int sync = ko_now() - w->last_sync > 5.0;
+    if ((st = ko_store_flush(w->store, sync)) != KO_OK)
+        goto fail;
+    if (sync) {
+        if (w->csv)
+            fsync(fileno(w->csv));
+        w->last_sync = ko_now();
+    }
+    return KO_OK;
+fail:
+    snprintf(w->err, sizeof w->err, "%s",
+             st == KO_ERR_NOMEM ? "out of memory writing the store"
+                                : ko_store_error(w->store));
+    return st;
+}
+
+static void *writer_main(void *arg)
+{
+    writer *w = arg;
+    pthread_mutex_lock(&w->mu);
+    for (;;) {
+        while (!w->item && !w->quit)
+            pthread_cond_wait(&w->cv, &w->mu);
+        if (!w->item)
+            break;
+        const ko_prop_batch *b = w->item;
+        uint64_t first = w->first;
+        pthread_mutex_unlock(&w->mu);
+        int st = w->st == KO_OK ? write_batch(w, b, first) : w->st;
+        pthread_mutex_lock(&w->mu);
+        w->st = st;
+        w->item = NULL;
+        pthread_cond_broadcast(&w->cv);
+    }
+    pthread_mutex_unlock(&w->mu);
+    return NULL;
+}
+
+/* Waits until the writer holds no batch; its status. */
+static int writer_idle(writer *w)
+{
+    pthread_mutex_lock(&w->mu);
+    while (w->item)
+        pthread_cond_wait(&w->cv, &w->mu);
+    int st = w->st;
+    pthread_mutex_unlock(&w->mu);
+    return st;
+}
+
+/* Hands b (designs first ..) to the writer once it has finished the one
+ * before; b must stay untouched until the next writer_post/writer_idle. */
+static int writer_post(writer *w, const ko_prop_batch *b, uint64_t first)
+{
+    if (!w->started)
+        return (w->st = write_batch(w, b, first)); /* no thread: inline */
+    pthread_mutex_lock(&w->mu);
+    while (w->item)
+        pthread_cond_wait(&w->cv, &w->mu);
+    int st = w->st;
+    if (st == KO_OK) {
+        w->item = b;
+        w->first = first;
+        pthread_cond_broadcast(&w->cv);
+    }
+    pthread_mutex_unlock(&w->mu);
+    return st;
+}
+
+/* Stops the thread after its last batch; closes the files.  KO_OK or the
+ * first failure (message in w->err). */
+static int writer_close(writer *w)
+{
+    int st = KO_OK;
+    if (w->started) {
+        writer_idle(w);
+        pthread_mutex_lock(&w->mu);
+        w->quit = 1;
+        pthread_cond_broadcast(&w->cv);
+        pthread_mutex_unlock(&w->mu);
+        pthread_join(w->th, NULL);
+        w->started = 0;
+    }
+    if (w->started == 0 && w->mu_ready) {
+        pthread_mutex_destroy(&w->mu);
+        pthread_cond_destroy(&w->cv);
+        w->mu_ready = 0;
+    }
+    st = w->st;
+    if (w->csv) {
+        if ((fflush(w->csv) != 0 || fsync(fileno(w->csv)) != 0 ||
+             fclose(w->csv) != 0) &&
+            st == KO_OK) {
+            snprintf(w->err, sizeof w->err, "writing %s failed: %s", w->csvpath,
+                     strerror(errno));
+            st = KO_ERR_IO;
+        }
+        w->csv = NULL;
+    }
+    if (w->store) {
+        int s2 = ko_store_close(w->store);
+        if (s2 != KO_OK && st == KO_OK) {
+            snprintf(w->err, sizeof w->err, "%s", "closing the store failed");
+            st = s2;
+        }
+        w->store = NULL;
+    }
+    return st;
+}
+
+static int writer_start(writer *w)
+{
+    if (pthread_mutex_init(&w->mu, NULL) != 0)
+        return KO_OK; /* no thread: batches are written inline */
+    if (pthread_cond_init(&w->cv, NULL) != 0) {
+        pthread_mutex_destroy(&w->mu);
+        return KO_OK;
+    }
+    w->mu_ready = 1;
+    w->started = pthread_create(&w->th, NULL, writer_main, w) == 0;
+    return KO_OK;
+}
+
+/* evaluations.csv from the store up to byte upto (the run kept none, or
+ * less than the store holds): the header and every row, in order. */
+static int csv_from_store(run *r, writer *w, long long upto)
+{
+    char path[1024], msg[1400];
+    snprintf(path, sizeof path, "%s", dpath(r, KO_STORE_FILE));
+    ko_store_reader *rd;
+    ko_store_dict dict = {0};
+    int st = ko_store_reader_open(path, &rd, msg, sizeof msg), torn;
+    if (st != KO_OK) {
+        snprintf(r->err, r->errlen, "%s", msg);
+        return st == 1 ? KO_ERR_IO : st;
+    }
+    write_header(r, &w->c);
+    ko_store_block b;
+    double v[KO_MAX_DVARS];
+    ko_design_eval e;
+    while (st == KO_OK &&
+           (st = ko_store_read(rd, &b, &torn, msg, sizeof msg)) == 1 &&
+           b.end <= upto) {
+        st = KO_OK;
+        if (b.type == KO_STORE_DETAIL)
+            st = dict_block(&dict, &b);
+        size_t pos = 0;
+        for (uint32_t k = 0;
+             b.type == KO_STORE_ROWS && k < b.rows && st == KO_OK; k++) {
+            if ((st = ko_store_row(&b, &pos, &r->layout, &dict, v, &e, msg,
+                                   sizeof msg)) == KO_OK &&
+                !r->layout.designs)
+                st = design_point(r, b.first + k, v);
+            if (st == KO_OK)
+                write_row(r, &w->c, b.first + k, v, &e);
+        }
+    }
+    if (st == 1 || st == 0)
+        st = KO_OK;
+    else if (!r->err[0])
+        snprintf(r->err, r->errlen, "%s", msg);
+    ko_store_reader_close(rd);
+    ko_store_dict_free(&dict);
+    if (st == KO_OK && (fflush(w->csv) != 0 || w->c.status != KO_OK)) {
+        snprintf(r->err, r->errlen, "writing %s failed: %s",
+                 dpath(r, "evaluations.csv"), strerror(errno));
+        st = KO_ERR_IO;
+    }
+    w->csv_len = (uint64_t)ftello(w->csv);
+    return st;
+}
+
+/* Opens evaluations.csv for a run that keeps it: fresh (header only), or
+ * on resume cut back to the length the store's last good block records,
+ * or written again from the store when it is shorter (the disk lost its
+ * tail) or the run before kept none. */
+static int open_csv(run *r, writer *w, int fresh, const good_point *g)
+{
+    char *path = w->csvpath;
+    snprintf(path, sizeof w->csvpath, "%s", dpath(r, "evaluations.csv"));
+    if (!r->csv) {
+        /* an earlier csv would be stale beside this run's store */
+        if (unlink(path) != 0 && errno != ENOENT) {
+            snprintf(r->err, r->errlen, "cannot remove %s: %s", path,
+                     strerror(errno));
+            return KO_ERR_IO;
+        }
+        return KO_OK;
+    }
+    struct stat sb;
+    int keep = !fresh && g->csv_len != KO_STORE_NO_CSV &&
+               stat(path, &sb) == 0 && S_ISREG(sb.st_mode) &&
+               (uint64_t)sb.st_size >= g->csv_len;
+    w->csv = fopen(path, keep ? "r+" : "w");
+    if (!w->csv || (keep && (ftruncate(fileno(w->csv), (off_t)g->csv_len) ||
+                             fseeko(w->csv, 0, SEEK_END)))) {
+        snprintf(r->err, r->errlen, "cannot write %s: %s", path,
+                 strerror(errno));
+        return KO_ERR_IO;
+    }
+    setvbuf(w->csv, NULL, _IOFBF, 1 << 16);
+    ko_csv_init(&w->c, w->csv, KO_CSV_DIGITS_EXACT);
+    if (keep) {
+        w->csv_len = g->csv_len;
+        return KO_OK;
+    }
+    if (fresh) {
+        write_header(r, &w->c);
+        fflush(w->csv);
+        w->csv_len = (uint64_t)ftello(w->csv);
+        return w->c.status;
+    }
+    return csv_from_store(r, w, g->end);
+}
+
 /* ------------------------------------------------------------ the run */
 
 /* A run.json that says "running" while nobody holds the directory's lock
@@ -950,9 +1281,9 @@ static int search_locked(ko_problem *p, const ko_search_opts *o,
                          ko_search_result *res, char *err, size_t errlen)
 {
     run R = {0}, *r = &R;
-    FILE *log = NULL;
+    writer W = {0};
     ko_design_ws *ws = NULL;
-    ko_prop_batch batch = {0};
+    ko_prop_batch batch[2] = {{0}, {0}};
     int st, running_json = 0;
 
     memset(res, 0, sizeof *res);
@@ -1045,103 +1376,107 @@ static int search_locked(ko_problem *p, const ko_search_opts *o,
         goto done;
     r->total = r->pc->planned(r->prop);
 
-    /* the log: continue it, or start it (never overwrite a run) */
-    char lp[1024];
-    snprintf(lp, sizeof lp, "%s/evaluations.log", o->dir);
+    /* the store: continue it, or start it (claim_dir has refused an
+     * earlier run's outputs without --resume or --force) */
+    r->layout.nvars = r->d->nvars;
+    r->layout.nobj = r->d->nobj;
+    r->layout.ncons = r->d->ncons;
+    r->layout.designs = r->pc->design_at == NULL;
+    r->layout.nframes = p->nframes;
+    r->csv = o->csv > 0 || (o->csv == 0 && o->budget <= KO_SEARCH_CSV_AUTO);
+    char sp[1024];
+    snprintf(sp, sizeof sp, "%s/" KO_STORE_FILE, o->dir);
     int fresh = !o->resume;
+    good_point g = {0};
     if (o->resume) {
-        st = resume_log(r);
+        char old[1024];
+        snprintf(old, sizeof old, "%s/evaluations.log", o->dir);
+        if (access(sp, F_OK) != 0 && access(old, F_OK) == 0) {
+            snprintf(err, errlen,
+                     "--resume: %s was written by an earlier kneeopt (a "
+                     "text log), which this version cannot continue: start "
+                     "the run again in another directory (or with --force)",
+                     old);
+            st = KO_ERR_INPUT;
+            goto done;
+        }
+        st = resume_store(r, &g);
         if (st == 1) {
-            fresh = 1; /* nothing to continue: start the log again */
+            fresh = 1; /* nothing to continue: start the store again */
+            memset(&g, 0, sizeof g);
         } else if (st != KO_OK) {
             goto done;
         } else {
             res->resumed_from = r->done;
             r->resumed_from = r->done;
-            log = fopen(lp, "a");
+            res->repaired = g.repaired;
         }
     }
+    W.r = r;
+    if ((st = ko_store_open(sp, fresh ? 0 : g.end, &r->layout, &r->dict,
+                            &W.store, err, errlen)) != KO_OK)
+        goto done;
+    if ((st = open_csv(r, &W, fresh, &g)) != KO_OK)
+        goto done;
     if (fresh) {
-        if (!o->resume && access(lp, F_OK) == 0) {
-            snprintf(err, errlen,
-                     "%s already holds a run (%s); continue it with "
-                     "--resume, replace it with --force, or choose another "
-                     "directory",
-                     o->dir, lp);
-            st = KO_ERR_INPUT;
+        /* the fingerprint, on disk before any design: a kill during the
+         * first batch then leaves a store that --resume starts from */
+        char fp[8192];
+        fingerprint(r, fp, sizeof fp);
+        size_t l = strlen(fp);
+        snprintf(fp + l, sizeof fp - l, "\n");
+        if ((st = ko_store_put(W.store, KO_STORE_FINGERPRINT, 0, 0,
+                               W.csv ? W.csv_len : KO_STORE_NO_CSV, fp,
+                               strlen(fp))) != KO_OK ||
+            (st = ko_store_flush(W.store, 1)) != KO_OK) {
+            snprintf(err, errlen, "%s", ko_store_error(W.store));
             goto done;
         }
-        log = fopen(lp, "w");
-        if (log) {
-            char fp[4096];
-            fingerprint(r, fp, sizeof fp);
-            fprintf(log, "%s\n", fp);
-            ko_csv c;
-            ko_csv_init(&c, log, KO_CSV_DIGITS_EXACT);
-            write_header(r, &c);
-            /* on disk before any design: a kill during the first batch
-             * then leaves a log that --resume starts from */
-            fflush(log);
-            fsync(fileno(log));
-        }
     }
-    if (!log) {
-        snprintf(err, errlen, "cannot write %s: %s",
-                 dpath(r, "evaluations.log"), strerror(errno));
-        st = KO_ERR_IO;
-        goto done;
-    }
+    W.last_sync = ko_now();
+    writer_start(&W);
     r->start_done = r->done;
     if ((st = write_run_json(r, "running", 0.0, hypervolume(r))) != KO_OK)
         goto done;
     running_json = 1;
 
     const int nv = r->d->nvars;
-    batch.nvars = nv;
-    ko_csv c;
-    ko_csv_init(&c, log, KO_CSV_DIGITS_EXACT);
-    double last_sync = ko_now(), last_refresh = last_sync;
+    batch[0].nvars = batch[1].nvars = nv;
+    double last_refresh = ko_now();
     /* the outputs so far, every refresh seconds, between batches: the
      * evaluator never waits for them.  A refresh re-evaluates the front
      * (as the final write does), so with a large front it is spaced out
      * to at most a twentieth of the run's time. */
     double refresh = o->refresh_seconds > 0 ? o->refresh_seconds : 60.0,
            refresh_cost = 0.0;
-    int finished = 0;
+    int finished = 0, cur = 0;
     while (!(o->stop && *o->stop)) {
-        ko_prop_batch_clear(&batch);
-        if ((st = r->pc->next_batch(r->prop, r->done, &batch, err, errlen)) !=
+        /* two batches in turn: the writer writes one while the next is
+         * proposed and evaluated */
+        ko_prop_batch *bt = &batch[cur];
+        ko_prop_batch_clear(bt);
+        if ((st = r->pc->next_batch(r->prop, r->done, bt, err, errlen)) !=
             KO_OK)
             goto done;
-        if (batch.n == 0) {
+        if (bt->n == 0) {
             /* an optimizer stopped by a signal inside its round returns
              * nothing: not finished */
             finished = !(o->stop && *o->stop);
             break;
         }
-        if (!batch.evaluated &&
-            (st = ko_evaluator_run(r->ev, batch.designs, batch.n,
-                                   batch.evals)) != KO_OK)
+        if (!bt->evaluated && (st = ko_evaluator_run(r->ev, bt->designs, bt->n,
+                                                     bt->evals)) != KO_OK)
             goto done;
-        for (size_t i = 0; i < batch.n; i++) {
-            const double *v = batch.designs + i * (size_t)nv;
-            write_row(r, &c, r->done, v, &batch.evals[i]);
-            if ((st = take(r, v, batch.evals[i].feasible, batch.evals[i].reason,
-                           batch.evals[i].obj)) != KO_OK)
+        uint64_t first = r->done;
+        for (size_t i = 0; i < bt->n; i++) {
+            const double *v = bt->designs + i * (size_t)nv;
+            if ((st = take(r, v, bt->evals[i].feasible, bt->evals[i].reason,
+                           bt->evals[i].obj)) != KO_OK)
                 goto done;
         }
-        if (batch.marker)
-            fputs(batch.marker, log);
-        if (fflush(log) != 0 || c.status != KO_OK) {
-            snprintf(err, errlen, "writing %s failed: %s",
-                     dpath(r, "evaluations.log"), strerror(errno));
-            st = KO_ERR_IO;
+        if ((st = writer_post(&W, bt, first)) != KO_OK)
             goto done;
-        }
-        if (ko_now() - last_sync > 5.0) {
-            fsync(fileno(log));
-            last_sync = ko_now();
-        }
+        cur ^= 1;
         if (o->progress) {
             ko_search_progress pr;
             pr.done = r->done;
@@ -1166,20 +1501,18 @@ static int search_locked(ko_problem *p, const ko_search_opts *o,
             refresh_cost = last_refresh - now;
         }
     }
-    ko_prop_batch_free(&batch);
-    fsync(fileno(log));
-    fclose(log);
-    log = NULL;
+    if ((st = writer_close(&W)) != KO_OK)
+        goto done;
 
     res->interrupted = !finished;
     res->evaluated = r->done;
     res->feasible = r->feasible;
     res->front = ko_archive_size(r->archive);
     res->hypervolume = hypervolume(r);
+    res->csv = r->csv;
     for (int j = 0; j < r->d->nobj; j++)
         res->ref[j] = ko_design_min_value(r->d, j, r->ref_min[j]);
-    if ((st = write_front(r, ws)) != KO_OK ||
-        (st = write_evaluations_csv(r)) != KO_OK)
+    if ((st = write_front(r, ws)) != KO_OK)
         goto done;
     res->seconds = ko_now() - t0;
     for (int k = 0; k < KO_DREASON_COUNT; k++)
@@ -1188,6 +1521,13 @@ static int search_locked(ko_problem *p, const ko_search_opts *o,
                         res->seconds, res->hypervolume);
     running_json = 0;
 done:
+    if (W.store || W.csv || W.started) {
+        int s2 = writer_close(&W);
+        if (st == KO_OK && s2 != KO_OK)
+            st = s2;
+    }
+    if (st != KO_OK && err && errlen && !err[0] && W.err[0])
+        snprintf(err, errlen, "%s", W.err);
     if (running_json) {
         /* a failure stops the run: run.json must not say it goes on (the
          * error, not this write's, is the one reported) */
@@ -1202,13 +1542,13 @@ done:
     }
     if (st != KO_OK && err && errlen && !err[0])
         snprintf(err, errlen, "search failed: %s", ko_status_str(st));
-    if (log)
-        fclose(log);
-    ko_prop_batch_free(&batch);
+    ko_prop_batch_free(&batch[0]);
+    ko_prop_batch_free(&batch[1]);
     if (r->pc && r->prop)
         r->pc->destroy(r->prop);
     free(r->all);
     free(r->sample);
+    ko_store_dict_free(&r->dict);
     ko_design_ws_destroy(ws);
     ko_evaluator_destroy(r->ev);
     ko_archive_destroy(r->archive);
