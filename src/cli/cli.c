@@ -101,8 +101,8 @@ static const char usage_evaluate[] =
 static const char usage_optimize[] =
     "Usage: kneeopt optimize DESIGN_PROBLEM -o DIR [--algorithm NAME]\n"
     "         [--budget N] [--opt KEY=VALUE]... [--threads N] [--seed S]\n"
-    "         [--resume | --force] [--no-curves] [--set KEY=VALUE]...\n"
-    "         [--progress | --quiet]\n"
+    "         [--resume [--truncate-damaged] | --force] [--csv | --no-csv]\n"
+    "         [--no-curves] [--set KEY=VALUE]... [--progress | --quiet]\n"
     "\n"
     "Searches the design space of a design problem for its Pareto front:\n"
     "the feasible designs that no other beats on all objectives.  Either\n"
@@ -112,17 +112,20 @@ static const char usage_optimize[] =
     "objective alone, then epsilon-constraint or Chebyshev subproblems\n"
     "aimed into the largest gaps of the front so far - on exact gradients\n"
     "through the equilibrium (docs/optimizers.md).  Every design any\n"
-    "method evaluates is logged and enters the front.\n"
-    "Writes into DIR (each file atomically):\n"
+    "method evaluates is stored and enters the front.\n"
+    "Writes into DIR (each file atomically, but for the two evaluations\n"
+    "files, which grow batch by batch):\n"
     "  pareto.csv        a row per Pareto design: index, every design\n"
     "                    variable by key path, objectives, constraint margins\n"
+    "  evaluations.bin   the record --resume continues from: every design's\n"
+    "                    results bit for bit in checksummed blocks (37-47\n"
+    "                    bytes a design on problems/hinge_design.yaml)\n"
     "  evaluations.csv   every design evaluated, feasible or not, with the\n"
-    "                    reason\n"
-    "  evaluations.log   the append-only record --resume continues from\n"
-    "                    (an optimizer's rounds end with '# round' lines)\n"
+    "                    reason (about 230 bytes a design: kept when the\n"
+    "                    budget is at most 1000000, or with --csv)\n"
     "  run.json          status (running, interrupted, complete), process\n"
     "                    id and time of writing, problem, hash, options,\n"
-    "                    counts (and how many were resumed from the log),\n"
+    "                    counts (and how many were resumed from the store),\n"
     "                    infeasible designs per reason, wall time, rate and\n"
     "                    time left of this process, hypervolume and its\n"
     "                    reference point, version; for\n"
@@ -188,10 +191,16 @@ static const char usage_optimize[] =
     "  --resume           continue the run in DIR (same problem and options;\n"
     "                     comments and formatting of the problem file may\n"
     "                     differ)\n"
+    "  --truncate-damaged with --resume: when the store is damaged before\n"
+    "                     its end (exit 2 without it), keep the designs\n"
+    "                     before the damage and evaluate the rest again\n"
     "  --force            replace the outputs of an earlier run in DIR (its\n"
-    "                     log, pareto.csv, run.json, front.svg, curves/);\n"
+    "                     store, pareto.csv, run.json, front.svg, curves/);\n"
     "                     without --resume or --force a DIR holding any of\n"
     "                     them is refused.  Other files in DIR are kept\n"
+    "  --csv, --no-csv    keep evaluations.csv or not (default: kept up to\n"
+    "                     a budget of 1000000); --resume --csv on a finished\n"
+    "                     run writes it from the store\n"
     "  --no-curves        do not write curves/ (and remove the design files\n"
     "                     an earlier write of this run left there)\n"
     "  --set KEY=VALUE    override a scalar of the problem file (repeatable)\n"
@@ -330,8 +339,7 @@ int ko_cli_common_check(const ko_cli_common *c, int need_output,
     if (need_output && !c->output)
         return ko_cli_usage_error(err, c->cmd, "no %s given (-o)", output_what);
     if (need_output && strcmp(c->output, "-") == 0)
-        return ko_cli_usage_error(err, c->cmd,
-                                  "-o -: standard output is no %s",
+        return ko_cli_usage_error(err, c->cmd, "-o -: standard output is no %s",
                                   output_what);
     return KO_EXIT_OK;
 }

@@ -201,6 +201,12 @@ static int optimize(int argc, char *const *argv, FILE *out, FILE *err,
             so.resume = 1;
         } else if (!strcmp(o, "force") && !a.value) {
             so.force = 1;
+        } else if (!strcmp(o, "truncate-damaged") && !a.value) {
+            so.truncate_damaged = 1;
+        } else if (!strcmp(o, "csv") && !a.value) {
+            so.csv = 1;
+        } else if (!strcmp(o, "no-csv") && !a.value) {
+            so.csv = -1;
         } else if (!strcmp(o, "no-curves") && !a.value) {
             so.curves = 0;
         } else if (!strcmp(o, "progress") && !a.value) {
@@ -222,6 +228,10 @@ static int optimize(int argc, char *const *argv, FILE *out, FILE *err,
                                   "--resume continues the run in %s and "
                                   "--force replaces it: give one of them",
                                   c.output);
+    if (so.truncate_damaged && !so.resume)
+        return ko_cli_usage_error(err, "optimize",
+                                  "--truncate-damaged repairs a run's store "
+                                  "for --resume; give both");
     const char *problem = c.problem, *dir = c.output;
     const int quiet = c.quiet;
     ko_cli_note_threads(err, so.threads, quiet);
@@ -345,6 +355,22 @@ static int optimize(int argc, char *const *argv, FILE *out, FILE *err,
                     (unsigned long long)res.evaluated,
                     res.resumed_from ? " (resumed)" : "",
                     (unsigned long long)res.feasible, res.front, hv, dir);
+        if (res.repaired)
+            fprintf(err,
+                    "kneeopt: note: the damaged store was cut after its "
+                    "first %llu designs; the rest were evaluated again\n",
+                    (unsigned long long)res.resumed_from);
+        if (!quiet && !res.csv) {
+            char why[64] = "--no-csv";
+            if (so.csv == 0)
+                snprintf(why, sizeof why, "a budget above %d",
+                         KO_SEARCH_CSV_AUTO);
+            fprintf(err,
+                    "kneeopt: evaluations.csv not kept (%s); the same "
+                    "command with --resume --csv writes it from "
+                    "%s/evaluations.bin\n",
+                    why, dir);
+        }
         uint64_t bad = res.evaluated - res.feasible;
         if (bad && (!quiet || !res.feasible)) {
             /* why the designs were infeasible, the commonest first */
