@@ -120,6 +120,11 @@ if(KNEEOPT_BUILD_BENCH)
     target_compile_definitions(kneeopt_bench_designs PRIVATE _POSIX_C_SOURCE=200809L
       KO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     target_link_libraries(kneeopt_bench_designs PRIVATE kneeopt_cli)
+    add_executable(kneeopt_bench_search bench/bench_search.c)
+    target_compile_options(kneeopt_bench_search PRIVATE ${KNEEOPT_WARNINGS} -ffp-contract=off)
+    target_compile_definitions(kneeopt_bench_search PRIVATE _POSIX_C_SOURCE=200809L
+      KO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    target_link_libraries(kneeopt_bench_search PRIVATE kneeopt_cli)
     add_executable(kneeopt_bench_fronts bench/bench_fronts.c)
     target_compile_options(kneeopt_bench_fronts PRIVATE ${KNEEOPT_WARNINGS} -ffp-contract=off)
     target_compile_definitions(kneeopt_bench_fronts PRIVATE _POSIX_C_SOURCE=200809L
