@@ -128,6 +128,8 @@ static void store_keeps_every_value_bit_for_bit(void **state)
             e[i].obj[1] = -7.25;
         for (int j = 0; j < 4; j++)
             e[i].cons[j] = j == 3 ? NAN : special[(i * 3 + j) % 12];
+        /* a margin at its cap, now and then undefined: "as before" */
+        e[i].cons[2] = i % 4 == 1 ? NAN : 0.001;
         if (!e[i].feasible)
             snprintf(e[i].detail, sizeof e[i].detail, "why %d", i % 5);
     }
@@ -151,7 +153,8 @@ static void store_keeps_every_value_bit_for_bit(void **state)
             continue;
         }
         assert_int_equal(b.type, KO_STORE_ROWS);
-        size_t pos = 0;
+        ko_store_cursor pos;
+        ko_store_cursor_init(&pos);
         for (uint32_t k = 0; k < b.rows; k++, i++) {
             double got[3];
             ko_design_eval g;
@@ -167,7 +170,7 @@ static void store_keeps_every_value_bit_for_bit(void **state)
             assert_int_equal(g.nconverged, e[i].nconverged);
             assert_string_equal(g.detail, e[i].detail);
         }
-        assert_int_equal(pos, b.len);
+        assert_int_equal(pos.pos, b.len);
     }
     assert_false(torn);
     assert_int_equal(i, N);

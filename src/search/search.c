@@ -12,7 +12,7 @@
  *
  * The record of a run is the evaluation store (evaluations.bin,
  * search/store.h): checksummed binary blocks, one per batch, every number
- * bit for bit, 36-47 bytes a design on the hinged design problem.  A
+ * bit for bit, 37-48 bytes a design on the hinged design problem.  A
  * writer thread encodes each batch (and formats evaluations.csv, when the
  * run keeps it) while the workers evaluate the next, and pushes it to the
  * kernel; the store is synced to disk every few seconds.  After a kill -9
@@ -513,7 +513,8 @@ static int resume_store(run *r, good_point *g)
         }
         /* the rows wait until the whole block is checked (and, for a
          * proposer with rounds, until the round is closed) */
-        size_t pos = 0;
+        ko_store_cursor pos;
+        ko_store_cursor_init(&pos);
         for (uint32_t k = 0; k < b.rows && st == KO_OK; k++) {
             ko_design_eval e;
             uint64_t idx = b.first + k;
@@ -544,12 +545,12 @@ static int resume_store(run *r, good_point *g)
             memcpy(row->obj, e.obj, sizeof row->obj);
             npend++;
         }
-        if (st == KO_OK && pos != b.len) {
+        if (st == KO_OK && pos.pos != b.len) {
             snprintf(what, sizeof what,
                      "%s: block %llu (at byte %lld): %u bytes after its "
                      "%u rows",
                      pathc, (unsigned long long)b.number, b.offset,
-                     b.len - (unsigned)pos, b.rows);
+                     b.len - (unsigned)pos.pos, b.rows);
             st = 2;
         }
         if (st == 2) {
@@ -1093,7 +1094,8 @@ static int csv_from_store(run *r, writer *w, long long upto)
         st = KO_OK;
         if (b.type == KO_STORE_DETAIL)
             st = dict_block(&dict, &b);
-        size_t pos = 0;
+        ko_store_cursor pos;
+        ko_store_cursor_init(&pos);
         for (uint32_t k = 0;
              b.type == KO_STORE_ROWS && k < b.rows && st == KO_OK; k++) {
             if ((st = ko_store_row(&b, &pos, &r->layout, &dict, v, &e, msg,

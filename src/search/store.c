@@ -336,6 +336,9 @@ int ko_store_put_rows(ko_store *s, uint64_t first, size_t n,
     if (grow(s, KO_STORE_HEADER_BYTES + n * most + 8) != KO_OK)
         return KO_ERR_NOMEM;
     unsigned char *p = s->buf + KO_STORE_HEADER_BYTES;
+    double prev[KO_MAX_DVARS + KO_MAX_OBJ + KO_MAX_CONS];
+    for (int j = 0; j < nval; j++)
+        prev[j] = NAN; /* each block decodes on its own */
     for (size_t i = 0; i < n; i++) {
         const ko_design_eval *ei = &e[i];
         double val[KO_MAX_DVARS + KO_MAX_OBJ + KO_MAX_CONS];
@@ -355,15 +358,23 @@ int ko_store_put_rows(ko_store *s, uint64_t first, size_t n,
         memset(tags, 0, (size_t)(nval + 3) / 4);
         p += (nval + 3) / 4;
         for (int j = 0; j < nval; j++) {
-            tag[j] = value_tag(val[j], &whole[j]);
+            int again = !isnan(prev[j]) && bits_of(val[j]) == bits_of(prev[j]);
+            tag[j] = again ? 1 : value_tag(val[j], &whole[j]);
+            if (again)
+                whole[j] = INT64_MIN; /* "as before": varint 0 below */
+            else if (!isnan(val[j]))
+                prev[j] = val[j];
             tags[j / 4] |= (unsigned char)(tag[j] << (2 * (j % 4)));
         }
         for (int j = 0; j < nval; j++) {
-            if (tag[j] == 1) {
-                /* zigzag: small negatives stay small */
+            if (tag[j] == 1 && whole[j] == INT64_MIN) {
+                *p++ = 0; /* the column's last value that was a number */
+            } else if (tag[j] == 1) {
+                /* zigzag (small negatives stay small), plus one: 0 says
+                 * "as before" */
                 uint64_t z = ((uint64_t)whole[j] << 1) ^
                              (uint64_t)(whole[j] < 0 ? -1 : 0);
-                p = put_varint(p, z);
+                p = put_varint(p, z + 1);
             } else if (tag[j] == 2) {
                 float f = (float)val[j];
                 uint32_t u;
@@ -560,10 +571,18 @@ static int get_varint(const ko_store_block *b, size_t *pos, uint64_t *x)
     return 0;
 }
 
-int ko_store_row(const ko_store_block *b, size_t *pos, const ko_store_layout *L,
-                 const ko_store_dict *dict, double *v, ko_design_eval *e,
-                 char *why, size_t whylen)
+void ko_store_cursor_init(ko_store_cursor *c)
 {
+    c->pos = 0;
+    for (size_t j = 0; j < sizeof c->prev / sizeof c->prev[0]; j++)
+        c->prev[j] = NAN;
+}
+
+int ko_store_row(const ko_store_block *b, ko_store_cursor *cur,
+                 const ko_store_layout *L, const ko_store_dict *dict, double *v,
+                 ko_design_eval *e, char *why, size_t whylen)
+{
+    size_t *pos = &cur->pos;
     int nval = (L->designs ? L->nvars : 0) + L->nobj + L->ncons;
     uint64_t nconv, id;
     /* (no memset of the whole evaluation: a resume decodes every row, and
@@ -623,6 +642,16 @@ int ko_store_row(const ko_store_block *b, size_t *pos, const ko_store_layout *L,
                 snprintf(why, whylen, "a row cut short");
                 return KO_ERR_INPUT;
             }
+            if (z == 0) {
+                if (isnan(cur->prev[j])) {
+                    snprintf(why, whylen,
+                             "value %d repeats a value never given", j + 1);
+                    return KO_ERR_INPUT;
+                }
+                val[j] = cur->prev[j];
+                continue;
+            }
+            z--;
             val[j] =
                 (double)(int64_t)((z >> 1) ^ (uint64_t) - (int64_t)(z & 1));
         } else if (*pos + (t == 2 ? 4u : 8u) > b->len) {
@@ -639,6 +668,8 @@ int ko_store_row(const ko_store_block *b, size_t *pos, const ko_store_layout *L,
             memcpy(&val[j], &u, sizeof u);
             *pos += 8;
         }
+        if (!isnan(val[j]))
+            cur->prev[j] = val[j];
     }
     int k = 0;
     if (L->designs) {

@@ -12,10 +12,11 @@
  *
  * all little-endian.  Types: 'H' the run's fingerprint line (the first
  * block); 'D' new detail texts of the dictionary, each
- * ended by a NUL (first = the id of the first, from 1; rows = how many); 'R' rows of designs first .. first + rows - 1; 'M' an
- * optimizer's round markers (text lines), after the round's rows.
- * csv_len is the length evaluations.csv has once it holds every row
- * before this block's end (KO_STORE_NO_CSV when the run keeps none).
+ * ended by a NUL (first = the id of the first, from 1; rows = how many); 'R'
+ * rows of designs first .. first + rows - 1; 'M' an optimizer's round markers
+ * (text lines), after the round's rows. csv_len is the length evaluations.csv
+ * has once it holds every row before this block's end (KO_STORE_NO_CSV when the
+ * run keeps none).
  *
  * A row: a flags byte (bit 0 feasible, bits 1-6 the ko_dreason, bit 7
  * zero), frames converged and the detail's dictionary id (0 = none) as
@@ -23,9 +24,11 @@
  * values: the design vector (only when the proposer cannot make a design
  * again from its index), the objectives and the constraint margins.  A
  * tag says how a value is kept, always bit for bit: 0 NaN (the quiet NaN
- * that evaluation writes), 1 a whole number (zigzag varint), 2 a float
- * that is exact in 4 bytes, 3 all 8 bytes.  On the hinged design problem
- * a feasible row takes about 45 bytes, an infeasible one 10-40 (36.4 on
+ * that evaluation writes), 1 a varint: 0 for "as before" (the last value
+ * of this column in the block that was a number: a margin at its cap
+ * repeats), else 1 + the zigzag of a whole number, 2 a float that is
+ * exact in 4 bytes, 3 all 8 bytes.  On the hinged design problem
+ * a feasible row takes about 45 bytes, an infeasible one 10-40 (37.1 on
  * average over a Sobol sample), and each detail text is stored once.
  *
  * Reading checks every block's two checksums and every row's contents
@@ -132,11 +135,21 @@ int ko_store_read(ko_store_reader *rd, ko_store_block *b, int *torn, char *err,
                   size_t errlen);
 void ko_store_reader_close(ko_store_reader *rd);
 
-/* Decodes the row at *pos of a 'R' block into v (nvars values, when
- * L->designs) and e, and moves *pos past it.  KO_OK, or KO_ERR_INPUT with
- * what is wrong in why. */
-int ko_store_row(const ko_store_block *b, size_t *pos, const ko_store_layout *L,
-                 const ko_store_dict *dict, double *v, ko_design_eval *e,
-                 char *why, size_t whylen);
+/* Where the decoding of a 'R' block is: the next row's byte, and each
+ * column's last value that was a number (what "as before" repeats). */
+typedef struct ko_store_cursor {
+    size_t pos;
+    double prev[KO_MAX_DVARS + KO_MAX_OBJ + KO_MAX_CONS];
+} ko_store_cursor;
+
+/* At a block's first row. */
+void ko_store_cursor_init(ko_store_cursor *c);
+
+/* Decodes the row at the cursor of a 'R' block into v (nvars values, when
+ * L->designs) and e, and moves the cursor past it.  KO_OK, or
+ * KO_ERR_INPUT with what is wrong in why. */
+int ko_store_row(const ko_store_block *b, ko_store_cursor *cur,
+                 const ko_store_layout *L, const ko_store_dict *dict, double *v,
+                 ko_design_eval *e, char *why, size_t whylen);
 
 #endif
