@@ -12,6 +12,7 @@ include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS C)
 find_package(Threads REQUIRED) # the search's writer thread
+find_package(ZLIB REQUIRED)    # the evaluation store's detail texts
 pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
 # The outer optimizers: NLopt (its CMake config is installed by Debian) and
 # Ipopt (EPL; through pkg-config).
@@ -40,7 +41,7 @@ target_include_directories(kneeopt
 target_compile_options(kneeopt PRIVATE ${KNEEOPT_WARNINGS} -ffp-contract=off)
 target_compile_definitions(kneeopt PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(kneeopt PUBLIC OpenMP::OpenMP_C Threads::Threads PkgConfig::YAML m
-                      PRIVATE NLopt::nlopt PkgConfig::IPOPT)
+                      PRIVATE NLopt::nlopt PkgConfig::IPOPT ZLIB::ZLIB)
 
 # ---------------------------------------------------------------- CLI
 # The CLI is a library of its own (ko_cli_main) so that tests can run
@@ -74,6 +75,7 @@ file(WRITE ${PROJECT_BINARY_DIR}/kneeoptConfig.cmake.in
   "find_dependency(OpenMP COMPONENTS C)\nfind_dependency(PkgConfig)\n"
   "pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)\n"
   "find_dependency(NLopt)\npkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)\n"
+  "find_dependency(Threads)\nfind_dependency(ZLIB)\n"
   "include(\"\${CMAKE_CURRENT_LIST_DIR}/kneeoptTargets.cmake\")\n")
 configure_package_config_file(${PROJECT_BINARY_DIR}/kneeoptConfig.cmake.in
   ${PROJECT_BINARY_DIR}/kneeoptConfig.cmake

@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 
 PACKAGES="gcc make cmake pkg-config libyaml-dev libcmocka-dev libcminpack-dev
-  libnlopt-dev coinor-libipopt-dev"
+  libnlopt-dev coinor-libipopt-dev zlib1g-dev"
 
 missing=""
 for p in $PACKAGES; do

@@ -147,9 +147,7 @@ static void store_keeps_every_value_bit_for_bit(void **state)
     int torn, i = 0;
     while (ko_store_read(rd, &b, &torn, err, sizeof err) == 1) {
         if (b.type == KO_STORE_DETAIL) {
-            const char *s = (const char *)b.payload;
-            for (uint32_t k = 0; k < b.rows; k++, s += strlen(s) + 1)
-                assert_int_equal(ko_store_dict_add(&back, s, strlen(s)), KO_OK);
+            assert_int_equal(ko_store_texts(&b, &back), KO_OK);
             continue;
         }
         assert_int_equal(b.type, KO_STORE_ROWS);

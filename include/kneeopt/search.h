@@ -60,7 +60,7 @@ typedef void (*ko_search_progress_fn)(void *ctx, const ko_search_progress *pr);
 
 /* Options of a search (`kneeopt optimize`). */
 /* Up to this budget a search keeps evaluations.csv unless told not to
- * (about 230 bytes a design on disk, against 37-48 in the store). */
+ * (about 230 bytes a design on disk, against about 38 in the store). */
 #define KO_SEARCH_CSV_AUTO 1000000
 
 typedef struct ko_search_opts {

@@ -118,7 +118,7 @@ static const char usage_optimize[] =
     "  pareto.csv        a row per Pareto design: index, every design\n"
     "                    variable by key path, objectives, constraint margins\n"
     "  evaluations.bin   the record --resume continues from: every design's\n"
-    "                    results bit for bit in checksummed blocks (37-48\n"
+    "                    results bit for bit in checksummed blocks (about 38\n"
     "                    bytes a design on problems/hinge_design.yaml)\n"
     "  evaluations.csv   every design evaluated, feasible or not, with the\n"
     "                    reason (about 230 bytes a design: kept when the\n"

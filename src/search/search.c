@@ -12,7 +12,7 @@
  *
  * The record of a run is the evaluation store (evaluations.bin,
  * search/store.h): checksummed binary blocks, one per batch, every number
- * bit for bit, 37-48 bytes a design on the hinged design problem.  A
+ * bit for bit, about 38 bytes a design on the hinged design problem.  A
  * writer thread encodes each batch (and formats evaluations.csv, when the
  * run keeps it) while the workers evaluate the next, and pushes it to the
  * kernel; the store is synced to disk every few seconds.  After a kill -9
@@ -290,23 +290,6 @@ typedef struct logged {
     double obj[KO_MAX_OBJ];
 } logged;
 
-/* Adds the texts of a 'D' block; KO_ERR_INPUT if they are not as many
- * as it says, each ended by a NUL. */
-static int dict_block(ko_store_dict *d, const ko_store_block *b)
-{
-    const char *s = (const char *)b->payload, *e = s + b->len;
-    uint32_t k = 0;
-    for (; k < b->rows && s < e; k++) {
-        const char *z = memchr(s, 0, (size_t)(e - s));
-        if (!z || z == s)
-            return KO_ERR_INPUT;
-        if (ko_store_dict_add(d, s, (size_t)(z - s)) != KO_OK)
-            return KO_ERR_NOMEM;
-        s = z + 1;
-    }
-    return k == b->rows && s == e && k > 0 ? KO_OK : KO_ERR_INPUT;
-}
-
 /* Where a store read back ends: the last block that closes what it
  * holds (a batch; for a proposer with rounds, a round's last marker). */
 typedef struct good_point {
@@ -418,10 +401,10 @@ static int resume_store(run *r, good_point *g)
         }
         if (b.type == KO_STORE_DETAIL) {
             if (b.first != r->dict.n + 1 ||
-                (st = dict_block(&r->dict, &b)) == KO_ERR_INPUT) {
+                (st = ko_store_texts(&b, &r->dict)) == KO_ERR_INPUT) {
                 snprintf(what, sizeof what,
-                         "%s: block %llu: detail texts %llu.. out of order "
-                         "or not as many as it says",
+                         "%s: block %llu: detail texts %llu.. out of order, "
+                         "not as many as it says or not inflating",
                          pathc, (unsigned long long)b.number,
                          (unsigned long long)b.first);
                 st = r->o->truncate_damaged ? 2 : damage(r, pathc, what, g);
@@ -1093,7 +1076,7 @@ static int csv_from_store(run *r, writer *w, long long upto)
            b.end <= upto) {
         st = KO_OK;
         if (b.type == KO_STORE_DETAIL)
-            st = dict_block(&dict, &b);
+            st = ko_store_texts(&b, &dict);
         ko_store_cursor pos;
         ko_store_cursor_init(&pos);
         for (uint32_t k = 0;

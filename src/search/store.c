@@ -16,6 +16,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <zlib.h>
 
 static const unsigned char MAGIC[4] = {'K', 'O', 'S', '1'};
 
@@ -315,24 +316,43 @@ int ko_store_put_rows(ko_store *s, uint64_t first, size_t n,
     int st;
     if (n > UINT32_MAX)
         return KO_ERR_ARG;
-    /* new texts first, in one block (NUL-separated), so that a row only
-     * names ids already on disk before it */
+    /* new texts first, in one block, so that a row only names ids
+     * already on disk before it: NUL-separated and deflated (zlib), as
+     * they repeat each other's words (a tenth of their size) */
     size_t dfirst = s->dict->n + 1, dlen = 0;
+    char *texts = NULL;
     for (size_t i = 0; i < n; i++) {
         const char *t = e[i].detail;
         if (!t[0] || dict_find(s->dict, t))
             continue;
         size_t len = strnlen(t, sizeof e[i].detail - 1);
-        if ((st = ko_store_dict_add(s->dict, t, len)) != KO_OK ||
-            (st = grow(s, KO_STORE_HEADER_BYTES + dlen + len + 1 + 8)) != KO_OK)
-            return st;
-        memcpy(s->buf + KO_STORE_HEADER_BYTES + dlen, t, len + 1);
+        char *nt = realloc(texts, dlen + len + 1);
+        if (!nt || (st = ko_store_dict_add(s->dict, t, len)) != KO_OK) {
+            free(nt ? nt : texts);
+            return KO_ERR_NOMEM;
+        }
+        texts = nt;
+        memcpy(texts + dlen, t, len);
+        texts[dlen + len] = '\0';
         dlen += len + 1;
     }
-    if (dlen && (st = emit(s, KO_STORE_DETAIL, dfirst,
-                           (uint32_t)(s->dict->n + 1 - dfirst), csv_len,
-                           dlen)) != KO_OK)
-        return st;
+    if (dlen) {
+        uLongf zl = compressBound((uLong)dlen);
+        if (grow(s, KO_STORE_HEADER_BYTES + 4 + zl + 8) != KO_OK) {
+            free(texts);
+            return KO_ERR_NOMEM;
+        }
+        unsigned char *out = s->buf + KO_STORE_HEADER_BYTES;
+        put32(out, (uint32_t)dlen);
+        int zs = compress2(out + 4, &zl, (const Bytef *)texts, (uLong)dlen, 6);
+        free(texts);
+        if (zs != Z_OK)
+            return KO_ERR_NOMEM;
+        if ((st = emit(s, KO_STORE_DETAIL, dfirst,
+                       (uint32_t)(s->dict->n + 1 - dfirst), csv_len,
+                       4 + (size_t)zl)) != KO_OK)
+            return st;
+    }
     if (grow(s, KO_STORE_HEADER_BYTES + n * most + 8) != KO_OK)
         return KO_ERR_NOMEM;
     unsigned char *p = s->buf + KO_STORE_HEADER_BYTES;
@@ -555,6 +575,38 @@ int ko_store_read(ko_store_reader *rd, ko_store_block *b, int *torn, char *err,
     rd->pos = b->end;
     rd->number++;
     return 1;
+}
+
+int ko_store_texts(const ko_store_block *b, ko_store_dict *d)
+{
+    if (b->type != KO_STORE_DETAIL || b->len < 4 || !b->rows)
+        return KO_ERR_INPUT;
+    uLongf n = get32(b->payload);
+    if (n == 0 || n > KO_STORE_MAX_PAYLOAD)
+        return KO_ERR_INPUT;
+    char *t = malloc(n);
+    if (!t)
+        return KO_ERR_NOMEM;
+    uLongf got = n;
+    int st = KO_OK;
+    if (uncompress((Bytef *)t, &got, b->payload + 4, b->len - 4) != Z_OK ||
+        got != n)
+        st = KO_ERR_INPUT;
+    const char *s = t, *e = t + n;
+    uint32_t k = 0;
+    for (; st == KO_OK && k < b->rows && s < e; k++) {
+        const char *z = memchr(s, 0, (size_t)(e - s));
+        if (!z || z == s)
+            st = KO_ERR_INPUT;
+        else if (ko_store_dict_add(d, s, (size_t)(z - s)) != KO_OK)
+            st = KO_ERR_NOMEM;
+        else
+            s = z + 1;
+    }
+    if (st == KO_OK && (k != b->rows || s != e))
+        st = KO_ERR_INPUT;
+    free(t);
+    return st;
 }
 
 static int get_varint(const ko_store_block *b, size_t *pos, uint64_t *x)

@@ -145,6 +145,10 @@ typedef struct ko_store_cursor {
 /* At a block's first row. */
 void ko_store_cursor_init(ko_store_cursor *c);
 
+/* Adds the texts of a 'D' block to d: KO_OK, KO_ERR_INPUT (they do not
+ * inflate, or are not as many as the block says), KO_ERR_NOMEM. */
+int ko_store_texts(const ko_store_block *b, ko_store_dict *d);
+
 /* Decodes the row at the cursor of a 'R' block into v (nvars values, when
  * L->designs) and e, and moves the cursor past it.  KO_OK, or
  * KO_ERR_INPUT with what is wrong in why. */
