@@ -1,7 +1,10 @@
 /*
  * bench_sweep.c - inner-solver throughput on the thesis sweep, against
- * MINPACK's lmder1 on the same residual, the same analytic Jacobian and the
- * same warm starts, measured in the same run.
+ * MINPACK's lmder1 and hybrj1 on the same residual, the same analytic
+ * Jacobian and the same warm starts, measured in the same run.  Each
+ * MINPACK solver is timed at its matched tolerance (the loosest at which
+ * it still meets kneeopt's own convergence criterion on every frame,
+ * found here) and lmder1 also at tol 1e-10, the setting quoted before.
  *
  *   kneeopt_bench [PROBLEM] [--json] [--rounds N]
  *
@@ -110,16 +113,29 @@ static run sweep_newton(const ko_model *m, const ko_problem *p,
     return r;
 }
 
-/* lmder1 sweep; use_predictor = 0 starts each frame from the previous
- * solution, as the thesis's driver did (x01 = x_opt). */
-static run sweep_lmder1(const ko_model *m, const ko_problem *p,
-                        const double *xs, double *X, double tol,
-                        int use_predictor)
+/* hybrj1's callback: the same system, square. */
+static int hy_fcn(void *p, int n, const double *x, double *fvec, double *fjac,
+                  int ldfjac, int iflag)
+{
+    return lm_fcn(p, n, n, x, fvec, fjac, ldfjac, iflag);
+}
+
+enum { LMDER1, HYBRJ1 };
+
+/* A MINPACK sweep (lmder1 or hybrj1) at tolerance tol; use_predictor = 0
+ * starts each frame from the previous solution, as the thesis's driver
+ * did (x01 = x_opt).  max_resid is kneeopt's criterion, the largest
+ * weighted residual max_i |w_i F_i| over every frame; nconv counts the
+ * frames the solver itself calls converged. */
+static run sweep_minpack(int solver, const ko_model *m, const ko_problem *p,
+                         const double *xs, double *X, double tol,
+                         int use_predictor)
 {
     const int n = m->cls->nx;
     run r = {0};
     double x[KO_MAX_X], fvec[KO_MAX_X], fjac[KO_MAX_X * KO_MAX_X];
-    double wa[5 * KO_MAX_X + KO_MAX_X * KO_MAX_X];
+    double wa[(KO_MAX_X * (3 * KO_MAX_X + 13)) / 2 + 5 * KO_MAX_X +
+              KO_MAX_X * KO_MAX_X];
     int ipvt[KO_MAX_X];
     lm_ctx c = {.m = m, .w = p->weights};
     double t0 = ko_now();
@@ -131,19 +147,48 @@ static run sweep_lmder1(const ko_model *m, const ko_problem *p,
         else
             memcpy(x, X + (k - 1) * KO_MAX_X, (size_t)n * sizeof *x);
         ko_model_frame(m, p->theta[k], p->fq, &c.frame);
-        int info = lmder1(lm_fcn, &c, n, n, x, fvec, fjac, n, tol, ipvt, wa,
-                          (int)(sizeof wa / sizeof wa[0]));
-        double s = 0.0;
+        int info =
+            solver == LMDER1
+                ? lmder1(lm_fcn, &c, n, n, x, fvec, fjac, n, tol, ipvt, wa,
+                         (int)(sizeof wa / sizeof wa[0]))
+                : hybrj1(hy_fcn, &c, n, x, fvec, fjac, n, tol, wa,
+                         (int)(sizeof wa / sizeof wa[0]));
+        /* the residual at the returned x (lmder1 leaves fvec there;
+         * hybrj1 may not), as kneeopt's criterion measures it */
+        lm_fcn(&c, n, n, x, fvec, NULL, n, 1);
+        c.nfev--;
         for (int i = 0; i < n; i++)
-            s += fvec[i] * fvec[i];
-        r.max_resid = fmax(r.max_resid, sqrt(s));
-        r.nconv += info >= 1 && info <= 3;
+            r.max_resid = fmax(r.max_resid, fabs(fvec[i]));
+        r.nconv += solver == LMDER1 ? (info >= 1 && info <= 3) : info == 1;
         memcpy(X + k * KO_MAX_X, x, (size_t)n * sizeof *x);
     }
     r.seconds = ko_now() - t0;
     r.nfev = c.nfev;
     r.njev = c.njev;
     return r;
+}
+
+/* The loosest tolerance of 1e-10, 1e-9.5, ... 1e-3 at which the solver
+ * still meets kneeopt's criterion (max |w_i F_i| <= ftol) on every frame,
+ * every tighter one meeting it too; 0 if even 1e-10 does not. */
+static double matched_tol(int solver, const ko_model *m, const ko_problem *p,
+                          const double *xs, double *X, double ftol)
+{
+    double best = 0.0;
+    for (int e = 0; e <= 14; e++) {
+        double tol = pow(10.0, -10.0 + 0.5 * e);
+        run r = sweep_minpack(solver, m, p, xs, X, tol, 1);
+        if (!(r.max_resid <= ftol) || r.nconv < p->nframes)
+            break;
+        best = tol;
+    }
+    return best;
+}
+
+static double median_us(double *t, int rounds, size_t nf)
+{
+    qsort(t, (size_t)rounds, sizeof *t, cmp_double);
+    return 1e6 * t[rounds / 2] / (double)nf;
 }
 
 int main(int argc, char **argv)
@@ -187,45 +232,55 @@ int main(int argc, char **argv)
     double xs[KO_MAX_X];
     memcpy(xs, fr[0].x, sizeof xs);
 
-    /* Repetitions per round so that a round lasts about 0.2 s. */
-    run r = sweep_newton(m, p, xs, fr);
-    int reps_n = (int)fmax(1.0, 0.2 / fmax(r.seconds, 1e-6));
-    r = sweep_lmder1(m, p, xs, X, tol, 1);
-    int reps_l = (int)fmax(1.0, 0.2 / fmax(r.seconds, 1e-6));
-    r = sweep_lmder1(m, p, xs, X, tol, 0);
-    int reps_p = (int)fmax(1.0, 0.2 / fmax(r.seconds, 1e-6));
+    /* The matched tolerances, found here: the loosest at which each
+     * MINPACK solver still meets kneeopt's own criterion on every frame. */
+    ko_solver_opts so;
+    ko_solver_opts_resolve(&p->solver, &so);
+    const double tol_lm = matched_tol(LMDER1, m, p, xs, X, so.ftol);
+    const double tol_hy = matched_tol(HYBRJ1, m, p, xs, X, so.ftol);
 
-    double *tn = malloc((size_t)rounds * sizeof *tn);
-    double *tl = malloc((size_t)rounds * sizeof *tl);
-    double *tp = malloc((size_t)rounds * sizeof *tp);
-    run rn = {0}, rl = {0}, rp = {0};
-    for (int k = 0; k < rounds; k++) {
-        double t = 0.0;
-        for (int i = 0; i < reps_n; i++) {
-            rn = sweep_newton(m, p, xs, fr);
-            t += rn.seconds;
-        }
-        tn[k] = t / reps_n;
-        t = 0.0;
-        for (int i = 0; i < reps_p; i++) {
-            rp = sweep_lmder1(m, p, xs, X, tol, 0);
-            t += rp.seconds;
-        }
-        tp[k] = t / reps_p;
-        t = 0.0;
-        /* last, so that X holds the predictor run's solutions below */
-        for (int i = 0; i < reps_l; i++) {
-            rl = sweep_lmder1(m, p, xs, X, tol, 1);
-            t += rl.seconds;
-        }
-        tl[k] = t / reps_l;
+    /* Five timed sweeps, rounds alternating between them: kneeopt;
+     * lmder1 and hybrj1 at their matched tolerances; lmder1 at tol 1e-10
+     * (150 times past kneeopt's criterion) with the same predictor, and
+     * from the previous solution as the thesis driver did. */
+    enum { NEWTON, LM_MATCHED, HY_MATCHED, LM_TIGHT, LM_PREV, NRUNS };
+    const int solver_of[NRUNS] = {-1, LMDER1, HYBRJ1, LMDER1, LMDER1};
+    const double tol_of[NRUNS] = {0, tol_lm > 0 ? tol_lm : tol,
+                                  tol_hy > 0 ? tol_hy : tol, tol, tol};
+    const int pred_of[NRUNS] = {1, 1, 1, 1, 0};
+    run res[NRUNS];
+    int reps[NRUNS];
+    double *t[NRUNS];
+    for (int j = 0; j < NRUNS; j++) {
+        run r = j == NEWTON ? sweep_newton(m, p, xs, fr)
+                            : sweep_minpack(solver_of[j], m, p, xs, X,
+                                            tol_of[j], pred_of[j]);
+        /* repetitions per round so that a round lasts about 0.2 s */
+        reps[j] = (int)fmax(1.0, 0.2 / fmax(r.seconds, 1e-6));
+        t[j] = malloc((size_t)rounds * sizeof *t[j]);
+        if (!t[j])
+            return 1;
     }
-    qsort(tn, (size_t)rounds, sizeof *tn, cmp_double);
-    qsort(tl, (size_t)rounds, sizeof *tl, cmp_double);
-    qsort(tp, (size_t)rounds, sizeof *tp, cmp_double);
-    double us_p = 1e6 * tp[rounds / 2] / (double)nf;
-    double us_n = 1e6 * tn[rounds / 2] / (double)nf;
-    double us_l = 1e6 * tl[rounds / 2] / (double)nf;
+    for (int k = 0; k < rounds; k++)
+        for (int j = 0; j < NRUNS; j++) {
+            double sum = 0.0;
+            for (int i = 0; i < reps[j]; i++) {
+                res[j] = j == NEWTON ? sweep_newton(m, p, xs, fr)
+                                     : sweep_minpack(solver_of[j], m, p, xs,
+                                                     X, tol_of[j], pred_of[j]);
+                sum += res[j].seconds;
+            }
+            t[j][k] = sum / reps[j];
+        }
+    /* X holds the last run's solutions: lmder1 at 1e-10 from the previous
+     * frame; redo the tight predictor run for the agreement check */
+    sweep_minpack(LMDER1, m, p, xs, X, tol, 1);
+    double us[NRUNS];
+    for (int j = 0; j < NRUNS; j++)
+        us[j] = median_us(t[j], rounds, nf);
+    const run rn = res[NEWTON], rl = res[LM_TIGHT], rp = res[LM_PREV];
+    const run rm = res[LM_MATCHED], rh = res[HY_MATCHED];
+    const double us_n = us[NEWTON], us_l = us[LM_TIGHT], us_p = us[LM_PREV];
 
     /* Agreement of the two sweeps' solutions (largest difference in Fr). */
     double dfr = 0.0;
@@ -257,7 +312,18 @@ int main(int argc, char **argv)
                "\"rounds\": %d, \"us_per_frame\": %.4f, "
                "\"frames_per_second\": %.0f, \"iterations_per_frame\": %.3f, "
                "\"evaluations_per_frame\": %.3f, \"max_residual\": %.3g, "
-               "\"converged\": %zu, \"lmder1_us_per_frame\": %.4f, "
+               "\"converged\": %zu, \"criterion\": %g, "
+               "\"lmder1_matched_tol\": %g, "
+               "\"lmder1_matched_us_per_frame\": %.4f, "
+               "\"lmder1_matched_fev_per_frame\": %.3f, "
+               "\"lmder1_matched_jev_per_frame\": %.3f, "
+               "\"lmder1_matched_max_residual\": %.3g, "
+               "\"speedup_vs_lmder1_matched\": %.2f, "
+               "\"hybrj1_matched_tol\": %g, "
+               "\"hybrj1_matched_us_per_frame\": %.4f, "
+               "\"hybrj1_matched_max_residual\": %.3g, "
+               "\"speedup_vs_hybrj1_matched\": %.2f, "
+               "\"lmder1_us_per_frame\": %.4f, "
                "\"lmder1_frames_per_second\": %.0f, \"lmder1_tol\": %g, "
                "\"lmder1_fev_per_frame\": %.3f, \"lmder1_jev_per_frame\": "
                "%.3f, \"lmder1_max_residual\": %.3g, \"lmder1_converged\": "
@@ -269,38 +335,48 @@ int main(int argc, char **argv)
                "%.3g}\n",
                KO_VERSION_STRING, p->path, machine, nf, rounds, us_n,
                1e6 / us_n, (double)rn.iters / (double)nf,
-               (double)rn.nfev / (double)nf, rn.max_resid, rn.nconv, us_l,
-               1e6 / us_l, tol, (double)rl.nfev / (double)nf,
-               (double)rl.njev / (double)nf, rl.max_resid, rl.nconv,
-               us_l / us_n, us_p, (double)rp.nfev / (double)nf,
-               (double)rp.njev / (double)nf, us_p / us_n, dfr);
+               (double)rn.nfev / (double)nf, rn.max_resid, rn.nconv, so.ftol,
+               tol_lm, us[LM_MATCHED], (double)rm.nfev / (double)nf,
+               (double)rm.njev / (double)nf, rm.max_resid,
+               us[LM_MATCHED] / us_n, tol_hy, us[HY_MATCHED], rh.max_resid,
+               us[HY_MATCHED] / us_n, us_l, 1e6 / us_l, tol,
+               (double)rl.nfev / (double)nf, (double)rl.njev / (double)nf,
+               rl.max_resid, rl.nconv, us_l / us_n, us_p,
+               (double)rp.nfev / (double)nf, (double)rp.njev / (double)nf,
+               us_p / us_n, dfr);
     } else {
         printf("kneeopt %s inner-solver benchmark, %s, 1 thread\n",
                KO_VERSION_STRING, machine);
-        printf("problem %s: %zu frames, median of %d rounds\n", p->path, nf,
-               rounds);
-        printf("  kneeopt Newton: %8.3f us/frame  %9.0f frames/s  "
+        printf("problem %s: %zu frames, median of %d rounds; criterion max "
+               "|w_i F_i| <= %g on every frame\n",
+               p->path, nf, rounds, so.ftol);
+        printf("  kneeopt Newton:    %8.3f us/frame  %9.0f frames/s  "
                "%.2f it/frame  max residual %.2g  %zu/%zu converged\n",
                us_n, 1e6 / us_n, (double)rn.iters / (double)nf, rn.max_resid,
                rn.nconv, nf);
-        printf("  MINPACK lmder1: %8.3f us/frame  %9.0f frames/s  "
-               "%.2f f + %.2f J evals/frame  max residual %.2g  (tol %g)\n",
-               us_l, 1e6 / us_l, (double)rl.nfev / (double)nf,
-               (double)rl.njev / (double)nf, rl.max_resid, tol);
-        printf("  MINPACK lmder1, warm start = previous solution (thesis "
-               "driver):\n"
-               "                  %8.3f us/frame  %9.0f frames/s  "
-               "%.2f f + %.2f J evals/frame\n",
-               us_p, 1e6 / us_p, (double)rp.nfev / (double)nf,
-               (double)rp.njev / (double)nf);
-        printf("  ratio lmder1/kneeopt, same predictor: %.1fx; lmder1 from "
-               "the previous solution: %.1fx\n"
-               "  (largest |dFr| between kneeopt and lmder1: %.2g N)\n",
-               us_l / us_n, us_p / us_n, dfr);
+        printf("  MINPACK lmder1 at its matched tol %-7g %8.3f us/frame  "
+               "%.2f f + %.2f J evals/frame  max residual %.2g  -> %.1fx\n",
+               tol_lm, us[LM_MATCHED], (double)rm.nfev / (double)nf,
+               (double)rm.njev / (double)nf, rm.max_resid,
+               us[LM_MATCHED] / us_n);
+        printf("  MINPACK hybrj1 at its matched tol %-7g %8.3f us/frame  "
+               "max residual %.2g  -> %.1fx\n",
+               tol_hy, us[HY_MATCHED], rh.max_resid, us[HY_MATCHED] / us_n);
+        printf("  (matched tol: the loosest of 1e-10, 10^-9.5, ... 1e-3 that "
+               "still meets the criterion on every frame; 0 = none)\n");
+        printf("  MINPACK lmder1 at tol %g:  %8.3f us/frame  %.2f f + %.2f J "
+               "evals/frame  max residual %.2g  -> %.1fx\n",
+               tol, us_l, (double)rl.nfev / (double)nf,
+               (double)rl.njev / (double)nf, rl.max_resid, us_l / us_n);
+        printf("  MINPACK lmder1 at tol %g from the previous solution "
+               "(thesis driver): %8.3f us/frame  -> %.1fx\n",
+               tol, us_p, us_p / us_n);
+        printf("  (largest |dFr| between kneeopt and lmder1 at tol %g: "
+               "%.2g N)\n",
+               tol, dfr);
     }
-    free(tn);
-    free(tl);
-    free(tp);
+    for (int j = 0; j < NRUNS; j++)
+        free(t[j]);
     free(fr);
     free(X);
     ko_model_destroy(m);
