@@ -4,8 +4,53 @@ project(kneeopt VERSION 0.1.0 LANGUAGES C)
 option(KNEEOPT_BUILD_TESTS "Build the CTest test suite" ON)
 option(KNEEOPT_BUILD_BENCH "Build the benchmarks in bench/ (needs libcminpack-dev)" ON)
 
+option(KNEEOPT_FUZZ "Build the libFuzzer targets in tests/fuzz/ (clang only)" OFF)
+set(KNEEOPT_SANITIZE "" CACHE STRING
+    "Sanitizers for every target: address,undefined or thread (empty: none)")
+
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# ---------------------------------------------------------------- sanitizers
+# Unlike the warnings, these flags are global on purpose: a sanitizer must
+# instrument every object of a program (the library, the CLI, the tests,
+# the fuzz targets) or it misses accesses and, for threads, reports races
+# that are not there.  See README.md, "Sanitizers and fuzzing".
+if(KNEEOPT_FUZZ AND NOT KNEEOPT_SANITIZE)
+  set(KNEEOPT_SANITIZE address,undefined)
+endif()
+if(KNEEOPT_SANITIZE)
+  string(REPLACE "," ";" _ko_san_list "${KNEEOPT_SANITIZE}")
+  foreach(s ${_ko_san_list})
+    if(NOT s MATCHES "^(address|undefined|leak|thread)$")
+      message(FATAL_ERROR "KNEEOPT_SANITIZE: unknown sanitizer '${s}'; "
+                          "expected address, undefined, leak or thread")
+    endif()
+  endforeach()
+  if("thread" IN_LIST _ko_san_list AND "address" IN_LIST _ko_san_list)
+    message(FATAL_ERROR "KNEEOPT_SANITIZE: thread and address cannot be combined")
+  endif()
+  if("thread" IN_LIST _ko_san_list AND NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    # libgomp is not built with TSan, so its barriers look like races
+    message(WARNING "KNEEOPT_SANITIZE=thread with ${CMAKE_C_COMPILER_ID}: "
+            "gcc's libgomp gives false reports; use clang (libomp + archer)")
+  endif()
+  set(_ko_san_flags -fsanitize=${KNEEOPT_SANITIZE} -fno-omit-frame-pointer -g)
+  if("undefined" IN_LIST _ko_san_list)
+    # any undefined behaviour ends the program with an error: CI fails on it
+    list(APPEND _ko_san_flags -fno-sanitize-recover=undefined)
+  endif()
+  add_compile_options(${_ko_san_flags})
+  add_link_options(${_ko_san_flags})
+endif()
+if(KNEEOPT_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "KNEEOPT_FUZZ needs clang (libFuzzer): "
+                        "configure with CC=clang")
+  endif()
+  # coverage instrumentation everywhere; libFuzzer's main only in the targets
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 include(GNUInstallDirs)
@@ -106,6 +151,17 @@ if(KNEEOPT_BUILD_TESTS)
     set_tests_properties(${name} PROPERTIES
       ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=STDOUT;OMP_NUM_THREADS=2")
   endforeach()
+  # The CLI contract over the fuzz corpora (tests/fuzz/cli_contract.sh): the
+  # real executable exits 2 and names the file on every malformed input.
+  add_test(NAME cli_contract
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/fuzz/cli_contract.sh
+                   $<TARGET_FILE:kneeopt_exe>)
+  set_tests_properties(cli_contract PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+endif()
+
+# ---------------------------------------------------------------- fuzz
+if(KNEEOPT_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # ---------------------------------------------------------------- bench

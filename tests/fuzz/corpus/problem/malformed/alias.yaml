@@ -1,0 +1,4 @@
+# error-line: 3
+base: hinged_thesis.yaml
+hinge: &h {x: 3.4, y: 6.0}
+other: *h

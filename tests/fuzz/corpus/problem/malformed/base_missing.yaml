@@ -1,0 +1,2 @@
+# error-line: 2
+base: no_such_file.yaml

@@ -1,0 +1,2 @@
+# error-line: 2
+base: [hinged_thesis.yaml]

@@ -1,0 +1,2 @@
+name: no_model
+quadriceps: {force: 1}

@@ -1,0 +1,5 @@
+# error-line: 5
+base: hinge_design.yaml
+design:
+  optimizer:
+    algorithm: nlopt:nosuch

@@ -1,0 +1,3 @@
+# error-line: 3
+base: hinged_thesis.yaml
+ligament: {length: -6.9}

@@ -1,0 +1,3 @@
+# error-line: 2
+model: hinged_v2
+name: x
