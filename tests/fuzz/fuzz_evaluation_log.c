@@ -89,8 +89,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     uint64_t budget = 100, seed = 0;
     if (header_value(first, " budget=", num, sizeof num))
         budget = strtoull(num, NULL, 10);
-    if (budget == 0 || budget > 100000)
-        budget = 100; /* the planned designs bound the memory used */
+    /* the planned designs bound the memory used; a grid needs at least
+     * 2^nvars: an option the command line refuses is no finding here */
+    if (budget < 16 || budget > 100000)
+        budget = 100;
     if (header_value(first, " seed=", num, sizeof num))
         seed = strtoull(num, NULL, 10);
 
