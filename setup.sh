@@ -1,12 +1,19 @@
 #!/usr/bin/env bash
 # Installs kneeopt's Debian dependencies (if missing) and builds it in
 # ./build.  Safe to run again: it only installs what is missing and
-# rebuilds what changed.  Usage: ./setup.sh [extra cmake -D options]
+# rebuilds what changed.  Usage: ./setup.sh [--sanitizers] [extra cmake -D options]
+#   --sanitizers  also installs what the sanitizer and fuzz builds need
+#                 (clang, libomp with archer, clang's sanitizer runtimes
+#                 and libFuzzer; see README "Sanitizers and fuzzing")
 set -euo pipefail
 cd "$(dirname "$0")"
 
 PACKAGES="gcc make cmake pkg-config libyaml-dev libcmocka-dev libcminpack-dev
   libnlopt-dev coinor-libipopt-dev zlib1g-dev"
+if [ "${1:-}" = "--sanitizers" ]; then
+  PACKAGES="$PACKAGES clang libomp-dev libclang-rt-dev"
+  shift
+fi
 
 missing=""
 for p in $PACKAGES; do
