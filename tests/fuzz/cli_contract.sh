@@ -86,7 +86,13 @@ for kind in valid malformed; do
   done
 done
 # evaluation logs: resumed by `kneeopt optimize --resume` on the problem
-# and options their first line names (as fuzz_evaluation_log does)
+# and options their first line names (as fuzz_evaluation_log does), with
+# the seeds' "problem_hash=@HASH@" replaced by this build's hash of the
+# problem, read from a fresh run's log
+"$exe" optimize "$src/tests/data/analytic_front.yaml" -o "$ws/hash" \
+  --budget 16 --threads 1 >/dev/null 2>&1
+hash=$(head -1 "$ws/hash/evaluations.log" | sed -n 's/.* problem_hash=\([^ ]*\).*/\1/p')
+[ -n "$hash" ] || fail "no problem hash from a fresh run of the analytic problem"
 for kind in valid malformed; do
   for f in "$here"/corpus/evaluation_log/$kind/*; do
     [ -f "$f" ] || continue
@@ -96,7 +102,7 @@ for kind in valid malformed; do
     budget=$(sed -n 's/.* budget=\([0-9]*\).*/\1/p' <<<"$head1")
     run="$ws/run-$(basename "$f")"
     mkdir -p "$run"
-    cp "$f" "$run/evaluations.log"
+    sed "1s/problem_hash=@HASH@/problem_hash=$hash/" "$f" >"$run/evaluations.log"
     rc=0
     "$exe" optimize "$src/tests/data/analytic_front.yaml" -o "$run" \
       --algorithm "${alg:-sobol}" --seed "${seed:-1}" --budget "${budget:-100}" \

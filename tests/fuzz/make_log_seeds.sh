@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Makes the seeds of fuzz_evaluation_log again (valid and malformed), from real runs of
-# kneeopt on tests/data/analytic_front.yaml: needed after a change of the
-# evaluation log's format or of that problem file (CI's seed check fails
-# then).  Usage: tests/fuzz/make_log_seeds.sh [KNEEOPT_EXECUTABLE]
+# Makes the seeds of fuzz_evaluation_log again (valid and malformed), from
+# real runs of kneeopt on tests/data/analytic_front.yaml: needed after a
+# change of the evaluation log's format (CI's seed check and cli_contract
+# fail then).  Usage: tests/fuzz/make_log_seeds.sh [KNEEOPT_EXECUTABLE]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 exe=${1:-build/kneeopt}
@@ -23,6 +23,9 @@ run lhs --algorithm lhs --budget 16 --seed 7
 run grid --algorithm grid --budget 16
 run slsqp --algorithm nlopt:slsqp --budget 40
 run cobyla --algorithm nlopt:cobyla --budget 30
+# The hash of the problem changes with the problem struct: the seeds hold
+# a placeholder that the target and cli_contract.sh fill in.
+sed -i '1s/problem_hash=[0-9a-f]*/problem_hash=@HASH@/' "$out"/*.log
 # a log cut inside its last line, as a kill -9 leaves it: resumed
 head -c -9 "$out/sobol.log" >"$out/sobol_cut.log"
 
@@ -31,7 +34,7 @@ head -c -9 "$out/sobol.log" >"$out/sobol_cut.log"
 bad=tests/fuzz/corpus/evaluation_log/malformed
 rm -f "$bad"/*.log
 mkdir -p "$bad"
-sed '1s/problem_hash=[0-9a-f]*/problem_hash=0123456789abcdef/' \
+sed '1s/problem_hash=@HASH@/problem_hash=0123456789abcdef/' \
   "$out/sobol.log" >"$bad/other_problem.log"
 sed '5d' "$out/sobol.log" >"$bad/index_gap.log"
 sed '2d' "$out/lhs.log" >"$bad/no_column_line.log"
