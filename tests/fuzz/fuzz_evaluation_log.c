@@ -17,9 +17,9 @@
  * changes the hash, and the seeds would otherwise all be refused at
  * line 1.  They go stale only when the log's format changes.
  *
- * KO_FUZZ_VERBOSE=1 prints each input's outcome.  KO_FUZZ_EXPECT_RESUME=1 turns
- * a refused log into a crash: CI runs the valid seeds that way, so that seeds
- * made stale by a change of the log format or of the problem file are noticed
+ * KO_FUZZ_VERBOSE=1 prints each input's outcome.  KO_FUZZ_EXPECT_RESUME=1
+ * turns a refused log into a crash: CI runs the valid seeds that way, so
+ * that seeds made stale by a change of the log's format are noticed
  * (make_log_seeds.sh makes them again).
  */
 #include <signal.h>
