@@ -10,7 +10,7 @@
  *
  * Inputs above FUZZ_MAX_INPUT bytes are skipped: the loaders' handling of
  * large files, very long lines and device files is tested by ordinary
- * tests (tests/test_reader_limits.c), which a fuzzer would not reach.
+ * tests (tests/test_readers.c), which a fuzzer would not reach.
  */
 #ifndef KO_FUZZ_COMMON_H
 #define KO_FUZZ_COMMON_H
