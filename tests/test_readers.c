@@ -185,6 +185,15 @@ static void overlong_table_path_is_refused_not_cut(void **state)
     cli_free(&r);
 }
 
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define KO_CLANG_ASAN 1
+#endif
+#endif
+#ifndef KO_CLANG_ASAN
+#define KO_CLANG_ASAN 0
+#endif
+
 /* Runs `kneeopt ARGS...` (NULL-terminated) in a child with 1 GB of address
  * space and 30 s; returns its exit status, or 1000 + the signal that ended
  * it, and its standard error in errbuf. */
@@ -204,8 +213,9 @@ static int guarded_run(char *errbuf, size_t len, const char *arg0, ...)
     pid_t pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
-#if !defined(__SANITIZE_ADDRESS__)
-        /* (AddressSanitizer reserves terabytes of address space) */
+#if !defined(__SANITIZE_ADDRESS__) && !KO_CLANG_ASAN
+        /* (AddressSanitizer reserves terabytes of address space; gcc
+         * says so with __SANITIZE_ADDRESS__, clang with __has_feature) */
         struct rlimit rl = {1u << 30, 1u << 30};
         setrlimit(RLIMIT_AS, &rl);
 #endif
