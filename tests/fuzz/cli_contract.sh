@@ -3,10 +3,8 @@
 #   every file of corpus/*/malformed/ makes `kneeopt sweep` exit 2 and name
 #   the file (and its line, when the file says "# error-line: N");
 #   every file of corpus/*/valid/ loads (exit 0 or 1: a valid problem may
-#   still have frames that fail), never 2 and never a signal;
-#   every evaluation log of corpus/evaluation_log/malformed/ makes
-#   `kneeopt optimize --resume` exit 2 naming the log and its line, and
-#   every valid one resumes (exit 0).
+#   still have frames that fail), never 2 and never a signal.
+# (The evaluation store's refusals are tested by test_store.)
 # Problem files are read from a directory that links problems/ (as the
 # fuzz targets read them, see fuzz_common.h); a problem file's "#set K=V"
 # lines become --set options; a contact table is read as
@@ -85,43 +83,5 @@ for kind in valid malformed; do
     rm -f "$name"
   done
 done
-# evaluation logs: resumed by `kneeopt optimize --resume` on the problem
-# and options their first line names (as fuzz_evaluation_log does), with
-# the seeds' "problem_hash=@HASH@" replaced by this build's hash of the
-# problem, read from a fresh run's log
-"$exe" optimize "$src/tests/data/analytic_front.yaml" -o "$ws/hash" \
-  --budget 16 --threads 1 >/dev/null 2>&1
-hash=$(head -1 "$ws/hash/evaluations.log" | sed -n 's/.* problem_hash=\([^ ]*\).*/\1/p')
-[ -n "$hash" ] || fail "no problem hash from a fresh run of the analytic problem"
-for kind in valid malformed; do
-  for f in "$here"/corpus/evaluation_log/$kind/*; do
-    [ -f "$f" ] || continue
-    head1=$(head -1 "$f")
-    alg=$(sed -n 's/.* algorithm=\([^ ]*\).*/\1/p' <<<"$head1")
-    seed=$(sed -n 's/.* seed=\([0-9]*\).*/\1/p' <<<"$head1")
-    budget=$(sed -n 's/.* budget=\([0-9]*\).*/\1/p' <<<"$head1")
-    run="$ws/run-$(basename "$f")"
-    mkdir -p "$run"
-    sed "1s/problem_hash=@HASH@/problem_hash=$hash/" "$f" >"$run/evaluations.log"
-    rc=0
-    "$exe" optimize "$src/tests/data/analytic_front.yaml" -o "$run" \
-      --algorithm "${alg:-sobol}" --seed "${seed:-1}" --budget "${budget:-100}" \
-      --threads 1 --resume >"$ws/stdout" 2>"$ws/stderr" || rc=$?
-    checked=$((checked + 1))
-    rel=${f#"$src"/}
-    if [ "$rc" -ge 128 ]; then
-      fail "$rel: killed by signal $((rc - 128))"
-    elif [ "$kind" = valid ] && [ "$rc" -ne 0 ]; then
-      fail "$rel: a valid log did not resume (exit $rc):"
-      sed 's/^/    /' "$ws/stderr" | head -5
-    elif [ "$kind" = malformed ] && { [ "$rc" -ne 2 ] ||
-      ! grep -qF "$run/evaluations.log:" "$ws/stderr"; }; then
-      fail "$rel: exited $rc (expected 2, naming $run/evaluations.log:LINE):"
-      sed 's/^/    /' "$ws/stderr" | head -5
-    fi
-    rm -rf "$run"
-  done
-done
-
 echo "cli_contract: $checked corpus files, $failed failures"
 [ "$failed" -eq 0 ] && [ "$checked" -gt 0 ]

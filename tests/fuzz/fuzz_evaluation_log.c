@@ -1,8 +1,9 @@
 /*
- * fuzz_evaluation_log.c - libFuzzer target: the evaluation-log reader that
- * `kneeopt optimize --resume` continues a run from (search/search.c).
+ * fuzz_evaluation_log.c - libFuzzer target: the evaluation store's reader that
+ * `kneeopt optimize --resume` continues a run from (evaluations.bin,
+ * search/search.c).
  *
- * An input is an evaluations.log.  It is written into a run directory and
+ * An input is an evaluations.bin.  It is written into a run directory and
  * resumed through the public API (ko_search_run with resume set) on the
  * synthetic problem tests/data/analytic_front.yaml, with the stop flag
  * already raised: the search reads the log back, rebuilds its archive and
@@ -11,11 +12,10 @@
  * first line (the run's fingerprint), so one target covers the samplers'
  * logs and the optimizers' logs with round markers.
  *
- * The committed seeds write the problem's hash as "problem_hash=@HASH@",
- * which the target replaces by this build's hash of the problem (read
- * from the log of a fresh run at start): a change of the problem struct
- * changes the hash, and the seeds would otherwise all be refused at
- * line 1.  They go stale only when the log's format changes.
+ * The store is binary with checksummed blocks and the kneeopt version and
+ * the problem's hash in its fingerprint, so seeds are not committed:
+ * run_fuzzers.sh makes them with make_log_seeds.sh from real runs of the
+ * kneeopt just built, and they never go stale.
  *
  * KO_FUZZ_VERBOSE=1 prints each input's outcome.  KO_FUZZ_EXPECT_RESUME=1
  * turns a refused log into a crash: CI runs the valid seeds that way, so
@@ -38,37 +38,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 static ko_problem *problem;
 static int expect_resume, verbose;
-static char hash[64]; /* this build's problem_hash of the problem */
+int LLVMFuzzerInitialize(int *argc, char ***argv);
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
-#define HASH_TOKEN "problem_hash=@HASH@"
-
-/* Reads this build's problem hash from the first line of a fresh run's
- * log (a Sobol run stopped before its first design). */
-static void read_hash(void)
-{
-    char dir[512], path[600], line[1024], err[2048];
-    snprintf(dir, sizeof dir, "%s/hash", fuzz_ws);
-    volatile sig_atomic_t stop = 1;
-    ko_search_opts o = {0};
-    o.budget = 100;
-    o.threads = 1;
-    o.dir = dir;
-    o.stop = &stop;
-    ko_search_result res;
-    snprintf(path, sizeof path, "%s/evaluations.log", dir);
-    FILE *f = NULL;
-    if (ko_search_run(problem, &o, &res, err, sizeof err) != KO_OK ||
-        !(f = fopen(path, "r")) || !fgets(line, sizeof line, f)) {
-        fprintf(stderr, "fuzz: no fresh log to read the hash from: %s\n", err);
-        abort();
-    }
-    fclose(f);
-    const char *h = strstr(line, "problem_hash=");
-    if (!h || sscanf(h, "problem_hash=%63s", hash) != 1)
-        abort();
-    fuzz_rm_tree(dir);
-}
-
+static ko_problem *problem;
+static int expect_resume, verbose;
 int LLVMFuzzerInitialize(int *argc, char ***argv)
 {
     (void)argc;
@@ -83,7 +57,6 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
     const char *e = getenv("KO_FUZZ_EXPECT_RESUME");
     expect_resume = e && strcmp(e, "1") == 0;
     verbose = getenv("KO_FUZZ_VERBOSE") != NULL;
-    read_hash();
     return 0;
 }
 
@@ -109,10 +82,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         return -1;
     char dir[512];
     snprintf(dir, sizeof dir, "%s/run", fuzz_ws);
-    char first[512] = "";
+    /* the fingerprint is text inside the first block: its first 1 kB,
+     * NUL bytes as spaces, is searched for the options */
+    char first[1024];
     size_t n = 0;
-    while (n < size && n + 1 < sizeof first && data[n] != '\n' && data[n]) {
-        first[n] = (char)data[n];
+    while (n < size && n + 1 < sizeof first) {
+        first[n] = data[n] ? (char)data[n] : ' ';
         n++;
     }
     first[n] = '\0';
@@ -136,23 +111,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     fuzz_rm_tree(dir); /* the run before: its outputs */
     if (mkdir(dir, 0777) != 0)
         abort();
-    /* the seeds' hash placeholder, in the first line: this build's hash */
-    const char *ph = strstr(first, HASH_TOKEN); /* first: data's line 1 */
-    const char *logpath;
-    if (ph) {
-        size_t at = (size_t)(ph - first) + strlen("problem_hash=");
-        size_t skip = strlen("@HASH@"), hl = strlen(hash);
-        uint8_t *copy = malloc(size - skip + hl);
-        if (!copy)
-            abort();
-        memcpy(copy, data, at);
-        memcpy(copy + at, hash, hl);
-        memcpy(copy + at + hl, data + at + skip, size - at - skip);
-        logpath = fuzz_ws_write("run/evaluations.log", copy, size - skip + hl);
-        free(copy);
-    } else {
-        logpath = fuzz_ws_write("run/evaluations.log", data, size);
-    }
+    const char *logpath = fuzz_ws_write("run/evaluations.bin", data, size);
 
     volatile sig_atomic_t stop = 1; /* read the log, evaluate nothing */
     ko_search_opts o = {0};

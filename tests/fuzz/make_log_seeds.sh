@@ -1,57 +1,42 @@
 #!/usr/bin/env bash
-# Makes the seeds of fuzz_evaluation_log again (valid and malformed), from
-# real runs of kneeopt on tests/data/analytic_front.yaml: needed after a
-# change of the evaluation log's format (CI's seed check and cli_contract
-# fail then).  Usage: tests/fuzz/make_log_seeds.sh [KNEEOPT_EXECUTABLE]
+# Makes seeds for fuzz_evaluation_log from real runs of kneeopt on
+# tests/data/analytic_front.yaml: OUT/valid/*.bin (stores that resume) and
+# OUT/malformed/*.bin (one damage each).  The store's fingerprint holds
+# kneeopt's version and the problem's hash, so run_fuzzers.sh makes the
+# seeds with the kneeopt just built rather than committing them.
+# Usage: tests/fuzz/make_log_seeds.sh OUT [KNEEOPT_EXECUTABLE]
 set -euo pipefail
+out=$(realpath -m "${1:?usage: make_log_seeds.sh OUT [KNEEOPT_EXECUTABLE]}")
 cd "$(dirname "$0")/../.."
-exe=${1:-build/kneeopt}
-out=tests/fuzz/corpus/evaluation_log/valid
+exe=${2:-build/kneeopt}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-rm -f "$out"/*.log
-mkdir -p "$out"
-run() { # NAME ARGS...: one run, its log kept as NAME.log
+mkdir -p "$out/valid" "$out/malformed"
+run() { # NAME ARGS...: one run, its store kept as NAME.bin
   local name=$1
   shift
   "$exe" optimize tests/data/analytic_front.yaml -o "$tmp/$name" --threads 1 \
     "$@" >/dev/null 2>&1
-  cp "$tmp/$name/evaluations.log" "$out/$name.log"
+  cp "$tmp/$name/evaluations.bin" "$out/valid/$name.bin"
 }
 run sobol --algorithm sobol --budget 24
 run lhs --algorithm lhs --budget 16 --seed 7
 run grid --algorithm grid --budget 16
 run slsqp --algorithm nlopt:slsqp --budget 40
 run cobyla --algorithm nlopt:cobyla --budget 30
-# The hash of the problem changes with the problem struct: the seeds hold
-# a placeholder that the target and cli_contract.sh fill in.
-sed -i '1s/problem_hash=[0-9a-f]*/problem_hash=@HASH@/' "$out"/*.log
-# a log cut inside its last line, as a kill -9 leaves it: resumed
-head -c -9 "$out/sobol.log" >"$out/sobol_cut.log"
-
-# The malformed seeds: each a valid log with one edit that --resume must
-# refuse, naming the log and the line.
-bad=tests/fuzz/corpus/evaluation_log/malformed
-rm -f "$bad"/*.log
-mkdir -p "$bad"
-sed '1s/problem_hash=@HASH@/problem_hash=0123456789abcdef/' \
-  "$out/sobol.log" >"$bad/other_problem.log"
-sed '5d' "$out/sobol.log" >"$bad/index_gap.log"
-sed '2d' "$out/lhs.log" >"$bad/no_column_line.log"
-sed '6a # round 0 end' "$out/sobol.log" >"$bad/marker_in_sampler_log.log"
-sed '4s/^\([0-9]*\),[^,]*,/\1,0.123,/' "$out/sobol.log" >"$bad/design_differs.log"
-# the first marker's design count one too many
-awk '!done && /^# round 0 task/ { sub(/ evals [0-9]+/, " evals " \
-  (substr($0, index($0, " evals ") + 7) + 1)); done = 1 } { print }' \
-  "$out/slsqp.log" >"$bad/marker_count_edited.log"
-sed '0,/^# round 0 task/s/^# round 0 task.*/# round 0 task 9 kind 7 aim zz/' \
-  "$out/slsqp.log" >"$bad/marker_unknown.log"
-# values that are not finite numbers (found by fuzz_evaluation_log): an
-# objective that overflows, a design value NaN, an objective not a number
-awk -F, -v OFS=, 'NR == 3 { $6 = "0.0945251525E77673" } { print }' \
-  "$out/sobol.log" >"$bad/objective_overflow.log"
-awk -F, -v OFS=, 'NR == 7 { $2 = "nan" } { print }' \
-  "$out/slsqp.log" >"$bad/design_nan.log"
-awk -F, -v OFS=, 'NR == 9 { $6 = "abc" } { print }' \
-  "$out/sobol.log" >"$bad/objective_not_a_number.log"
-ls -l "$out" "$bad"
+# a store cut inside its only block, as a kill -9 leaves it: the block is
+# dropped and the run starts again (no design resumed: not a valid seed)
+head -c -9 "$out/valid/sobol.bin" >"$out/malformed/sobol_cut.bin"
+# damage: a byte of a row flipped (the block's checksum fails), the
+# fingerprint edited
+python3 - "$out" <<'PY'
+import sys
+out = sys.argv[1]
+d = bytearray(open(out + "/valid/slsqp.bin", "rb").read())
+d[len(d) // 2] ^= 0x40
+open(out + "/malformed/byte_flipped.bin", "wb").write(d)
+d = bytearray(open(out + "/valid/sobol.bin", "rb").read())
+i = d.find(b"seed=1")
+d[i + 5] = ord("2")
+open(out + "/malformed/fingerprint_edited.bin", "wb").write(d)
+PY

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Runs each fuzz target for a bounded time from its committed corpus
-# (corpus/TARGET/valid and corpus/TARGET/malformed) and its dictionary.
+# Runs each fuzz target for a bounded time from its corpus
+# (corpus/TARGET/valid and corpus/TARGET/malformed; the evaluation store's
+# made by make_log_seeds.sh) and its dictionary.
 # New inputs go to a scratch corpus, never into the source tree.  Any
 # crash, leak, sanitizer report, timeout (> 10 s on one input) or
 # out-of-memory (> 2 GiB) fails, and the input is printed.
@@ -17,12 +18,14 @@ scratch=$(mktemp -d "${TMPDIR:-/tmp}/kneeopt-fuzzrun-XXXXXX")
 trap 'rm -rf "$scratch"' EXIT
 status=0
 
-# The valid log seeds must still resume: a change of the log format or of
-# tests/data/analytic_front.yaml makes them stale (make_log_seeds.sh).
+# The evaluation store's seeds are made by this build's kneeopt
+# (KNEEOPT_EXE, default build/kneeopt), and the valid ones must resume.
 if [[ " ${targets[*]} " == *" evaluation_log "* ]]; then
+  "$here/make_log_seeds.sh" "$scratch/seeds" \
+    "${KNEEOPT_EXE:-$here/../../build/kneeopt}"
   if ! KO_FUZZ_EXPECT_RESUME=1 "$build/tests/fuzz/fuzz_evaluation_log" \
-      "$here"/corpus/evaluation_log/valid/* >"$scratch/seeds.log" 2>&1; then
-    echo "FAIL: a valid evaluation-log seed no longer resumes; run tests/fuzz/make_log_seeds.sh:"
+      "$scratch/seeds/valid"/* >"$scratch/seeds.log" 2>&1; then
+    echo "FAIL: a valid evaluation-store seed does not resume:"
     grep -E "fuzz:|ERROR" "$scratch/seeds.log" | head -5
     status=1
   fi
@@ -30,12 +33,14 @@ fi
 
 for t in "${targets[@]}"; do
   exe="$build/tests/fuzz/fuzz_$t"
+  src="$here/corpus/$t"
+  [ "$t" != evaluation_log ] || src="$scratch/seeds"
   mkdir -p "$scratch/$t/new" "$scratch/$t/artifacts"
   start=$(date +%s)
   "$exe" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 \
     -max_len=4096 -print_final_stats=1 -dict="$here/$t.dict" \
     -artifact_prefix="$scratch/$t/artifacts/" "$scratch/$t/new" \
-    "$here/corpus/$t/valid" "$here/corpus/$t/malformed" \
+    "$src/valid" "$src/malformed" \
     >"$scratch/$t/out" 2>&1
   rc=$?
   end=$(date +%s)
