@@ -443,10 +443,62 @@ outputs_after_a_stop_and_resume_are_an_uninterrupted_runs(void **state)
     unsetenv("KNEEOPT_REFRESH_SECONDS");
 }
 
+/* A run writes only regular files of its own: a symbolic link among its
+ * outputs (which would send writes, truncations or --force's removals to
+ * another directory) or a FIFO (which would block the run) is refused
+ * with exit 2 before anything is opened, and the link's target is left
+ * alone.  And --resume with outputs but no store to continue from is
+ * refused, not taken for a fresh start that replaces them. */
+static void links_fifos_and_storeless_resumes_are_refused(void **state)
+{
+    (void)state;
+    char dir[300], other[300], p[700], q[700];
+    snprintf(dir, sizeof dir, "%s/links", tmpdir);
+    snprintf(other, sizeof other, "%s/elsewhere", tmpdir);
+    mkdir(dir, 0777);
+    mkdir(other, 0777);
+    /* a user's own file, which a followed curves/ link would lose */
+    snprintf(p, sizeof p, "%s/design_000001.csv", other);
+    write_file(p, "mine\n");
+    snprintf(q, sizeof q, "%s/curves", dir);
+    assert_int_equal(symlink(other, q), 0);
+    cli_result r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "50",
+                           "-q", "--force", NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "symbolic link"));
+    cli_free(&r);
+    char *kept = slurp_file(p);
+    assert_non_null(kept);
+    assert_string_equal(kept, "mine\n");
+    free(kept);
+    unlink(q);
+    /* a FIFO run.json: refused at once (it used to block in open()) */
+    snprintf(q, sizeof q, "%s/run.json", dir);
+    assert_int_equal(mkfifo(q, 0666), 0);
+    r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "50", "-q",
+                "--resume", NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "FIFO"));
+    cli_free(&r);
+    unlink(q);
+    /* outputs but no evaluations.bin: --resume has nothing to continue */
+    snprintf(q, sizeof q, "%s/pareto.csv", dir);
+    write_file(q, "index\n7\n");
+    r = cli_run("optimize", DESIGN, "-o", dir, "--budget", "50", "-q",
+                "--resume", NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "no evaluations.bin"));
+    cli_free(&r);
+    kept = slurp_file(q);
+    assert_string_equal(kept, "index\n7\n");
+    free(kept);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(two_runs_into_one_directory_never_both_succeed),
+        cmocka_unit_test(links_fifos_and_storeless_resumes_are_refused),
         cmocka_unit_test(resume_of_a_live_run_is_refused_naming_its_pid),
         cmocka_unit_test(any_earlier_output_makes_a_new_run_refuse),
         cmocka_unit_test(problem_file_is_never_an_output),

@@ -372,10 +372,16 @@ static int resume_store(run *r, good_point *g)
             if (nl)
                 fl = (size_t)(nl - (const char *)b.payload);
             if (b.number != 0 || b.type != KO_STORE_FINGERPRINT) {
-                st = damage(r, pathc,
-                            b.number ? "a second fingerprint block"
-                                     : "the first block is no fingerprint",
-                            g);
+                /* a second fingerprint is damage past the sound part, as
+                 * any other bad block (--truncate-damaged cuts it off);
+                 * a first block that is none leaves nothing sound */
+                snprintf(what, sizeof what, "%s: block %llu: %s", pathc,
+                         (unsigned long long)b.number,
+                         b.number ? "a second fingerprint block"
+                                  : "the first block is no fingerprint");
+                st = b.number && r->o->truncate_damaged
+                         ? 2
+                         : damage(r, pathc, what, g);
                 break;
             }
             if (fl != strlen(want) || memcmp(b.payload, want, fl)) {
@@ -1201,6 +1207,46 @@ static int claim_dir(const ko_problem *p, const ko_search_opts *o, char *err,
                      pp, in_curves ? "curves/" : run_outputs[i]);
             return KO_ERR_INPUT;
         }
+    }
+    /* Only regular files (and the curves/ directory) are a run's outputs:
+     * a symbolic link would send the writes, a truncation or --force's
+     * removals to another directory, and a FIFO or device would block the
+     * run or take its data.  Refused before anything is opened. */
+    int have_store = 0, have_other = 0;
+    const char *other = NULL;
+    for (int i = 0; i < NRUN_OUTPUTS; i++) {
+        struct stat sb;
+        snprintf(path, sizeof path, "%s/%s", o->dir, run_outputs[i]);
+        if (lstat(path, &sb) != 0)
+            continue;
+        const int dir = !strcmp(run_outputs[i], "curves");
+        if (S_ISLNK(sb.st_mode) ||
+            !(dir ? S_ISDIR(sb.st_mode) : S_ISREG(sb.st_mode))) {
+            snprintf(err, errlen,
+                     "%s is %s; kneeopt writes only %s there and follows no "
+                     "links: move it away or choose another directory",
+                     path,
+                     S_ISLNK(sb.st_mode)   ? "a symbolic link"
+                     : S_ISDIR(sb.st_mode) ? "a directory"
+                     : S_ISFIFO(sb.st_mode) ? "a FIFO"
+                                            : "not a regular file",
+                     dir ? "a directory of its own" : "regular files");
+            return KO_ERR_INPUT;
+        }
+        if (!strcmp(run_outputs[i], "evaluations.bin"))
+            have_store = 1;
+        else if (!other)
+            other = run_outputs[i], have_other = 1;
+    }
+    if (o->resume && !have_store && have_other) {
+        /* nothing to continue, and a fresh run would replace the outputs
+         * there: refuse as a new run without --force is refused */
+        snprintf(err, errlen,
+                 "--resume: %s holds outputs of a run (%s) but no "
+                 "evaluations.bin to continue from; replace them with "
+                 "--force, or choose another directory",
+                 o->dir, other);
+        return KO_ERR_INPUT;
     }
     ko_outdir_remove_orphans(o->dir, "curves");
     mark_stale_running(o->dir);
