@@ -215,6 +215,10 @@ int ko_model_frame(const ko_model *m, double theta, double fq,
 int ko_model_residual(const ko_model *m, double theta, double fq,
                       const double *x, double *f, double *J);
 
+/* Is a quantity in this unit a force ("N"), one that scales with the load
+ * (see ko_model_class.fq_ref)?  NULL is not. */
+int ko_unit_is_force(const char *unit);
+
 /* Is r the reason a model reports for a contact parameter pinned at the
  * end of its surface (KO_REASON_PATELLA_OFF, ...)? */
 int ko_model_is_bound_reason(const ko_model_class *cls, int r);

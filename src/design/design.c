@@ -237,7 +237,7 @@ static double solve_load(const ko_problem *p, double fq)
 static void scale_forces(const ko_model_class *cls, double *x, double by)
 {
     for (int i = 0; by != 1.0 && i < cls->nx; i++)
-        if (!strcmp(cls->x_units[i], "N"))
+        if (ko_unit_is_force(cls->x_units[i]))
             x[i] *= by;
 }
 

@@ -908,7 +908,7 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
          * sweep solves at the reference load): the same start at any
          * quadriceps.force. */
         for (int i = 0; m->cls->fq_ref > 0.0 && i < p->cls->nx; i++)
-            if (!strcmp(p->cls->x_units[i], "N"))
+            if (ko_unit_is_force(p->cls->x_units[i]))
                 p->x0[i] *= p->fq / m->cls->fq_ref;
         ko_solver_opts o = {0};
         double zero = 0.0;

@@ -216,3 +216,8 @@ void ko_model_destroy(ko_model *m)
     m->cls->destroy(m->self);
     free(m);
 }
+
+int ko_unit_is_force(const char *unit)
+{
+    return unit && strcmp(unit, "N") == 0;
+}

@@ -95,12 +95,6 @@ static void predict(int nx, const history *h, double theta, const double *lb,
     }
 }
 
-/* A quantity in newtons scales with the load. */
-static int is_force(const char *unit)
-{
-    return unit && strcmp(unit, "N") == 0;
-}
-
 /* Did Newton land off the branch?  On a smooth branch the predictor's
  * error is a small fraction of the change over the last step, and the
  * change varies slowly; a solution that breaks both in any unknown
@@ -174,10 +168,10 @@ static void store(const ko_model *m, ko_frame *fr, double theta, double fq,
     if (fs != fq) {
         const double sc = fq / fs;
         for (int i = 0; i < n; i++)
-            if (is_force(cls->x_units[i]))
+            if (ko_unit_is_force(cls->x_units[i]))
                 fr->x[i] *= sc;
         for (int j = 0; j < cls->nout; j++)
-            if (is_force(cls->out_units[j]))
+            if (ko_unit_is_force(cls->out_units[j]))
                 fr->out[j] = fr->out[j] == fs ? fq : fr->out[j] * sc;
     }
     fr->residual = info->residual;
@@ -246,6 +240,15 @@ static int jump(const ko_model *m, double th, double f, const double *w,
     return 0;
 }
 
+/* A fold met at theta_fold: counted in the sweep's totals; returns it. */
+static double count_fold(ko_sweep_stats *st, double theta_fold)
+{
+    st->folds++;
+    if (isnan(st->first_fold))
+        st->first_fold = theta_fold;
+    return theta_fold;
+}
+
 int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                  double fq0, size_t n, const double *x0, const double *w,
                  const ko_solver_opts *opts_in, ko_frame *frames,
@@ -276,7 +279,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
         if (!(f_first > 0.0) || !isfinite(f_first))
             return KO_ERR_ARG;
         for (int i = 0; i < nx; i++)
-            if (is_force(m->cls->x_units[i]))
+            if (ko_unit_is_force(m->cls->x_units[i]))
                 x0n[i] *= fr / f_first;
     }
     x0 = x0n;
@@ -291,7 +294,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
             return abort_sweep(KO_ERR_ARG, frames, theta, fq, fq0, k, n);
         int its = 0;
         double fold = NAN; /* a fold met on the way to this frame */
-        fctx.theta = NAN; /* built below where the frame is solved directly */
+        fctx.theta = NAN;  /* built below where the frame is solved directly */
 
         if (hist.n == 0) {
             /* First assembly (or re-assembly if nothing has converged
@@ -397,10 +400,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                     its += fi.iterations;
                 } else if (rc == KO_FOLLOW_FOLD) {
                     its += fi.iterations;
-                    fold = thf;
-                    st.folds++;
-                    if (isnan(st.first_fold))
-                        st.first_fold = thf;
+                    fold = count_fold(&st, thf);
                     if (opts.stop_on_failure && !opts.allow_jumps) {
                         info.converged = 0;
                         info.reason = KO_REASON_FOLD;
@@ -420,7 +420,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                  * surface or a force changed sign: the frame's solution
                  * lies beyond the model, and shorter steps only approach
                  * the angle where it leaves. */
-                history hh = hist; /* the sub-steps' own history */
+                history hh = hist;     /* the sub-steps' own history */
                 double sub_fold = NAN; /* a fold a sub-step's check met */
                 const state *b = &hh.s[hh.n - 1];
                 const double t0 = b->theta, f0 = b->fq;
@@ -497,11 +497,11 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                     double xf[KO_MAX_X], thf = sub_fold;
                     ko_solve_info fi;
                     memset(&fi, 0, sizeof fi);
-                    rc = !isnan(sub_fold)
-                             ? KO_FOLLOW_FOLD
-                             : ko_branch_follow(m, e->theta, e->fq, th, f,
-                                                e->x, w, lb, ub, &opts, xf, &fi,
-                                                &thf);
+                    rc =
+                        !isnan(sub_fold)
+                            ? KO_FOLLOW_FOLD
+                            : ko_branch_follow(m, e->theta, e->fq, th, f, e->x,
+                                               w, lb, ub, &opts, xf, &fi, &thf);
                     if (rc < 0)
                         return abort_sweep(rc, frames, theta, fq, fq0, k, n);
                     if (rc == KO_FOLLOW_REACHED) {
@@ -512,10 +512,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                     } else if (rc == KO_FOLLOW_FOLD) {
                         its += fi.iterations;
                         st.nfev += fi.nfev;
-                        fold = thf;
-                        st.folds++;
-                        if (isnan(st.first_fold))
-                            st.first_fold = thf;
+                        fold = count_fold(&st, thf);
                         info.reason = KO_REASON_FOLD;
                         if (!opts.stop_on_failure || opts.allow_jumps) {
                             ko_solve_info ji;
