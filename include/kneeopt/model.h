@@ -74,7 +74,10 @@ typedef struct ko_frame_ctx {
       "the patella would jump to another branch (fold_theta: where)")          \
     X(KO_REASON_BRANCH_JUMP, "branch_jump",                                    \
       "converged, on another equilibrium branch than the frame before: the "  \
-      "branch before folded at fold_theta and the patella jumped here")
+      "branch before folded at fold_theta and the patella jumped here")      \
+    X(KO_REASON_NO_LEVER, "no_extension_moment",                               \
+      "converged, but under load.mode rig no quadriceps force balances the "  \
+      "rig: the effective moment arm ma_eff is not > 0")
 
 #define KO_REASON_ENUM_(name, tok, msg) name,
 typedef enum ko_reason {

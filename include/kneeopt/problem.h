@@ -13,6 +13,7 @@
 #include <stddef.h>
 #include <stdio.h>
 
+#include "kneeopt/load.h"
 #include "kneeopt/model.h"
 #include "kneeopt/solver.h"
 
@@ -53,7 +54,11 @@ typedef struct ko_problem {
     char name[64];             /* `name:`, or the file's base name */
     const ko_model_class *cls; /* `model:` */
     void *params;              /* cls->params_size bytes, all filled */
-    double fq;                 /* quadriceps.force (N) */
+    double fq;                 /* quadriceps.force (N); under the load
+                                  modes measured and rig the model's
+                                  reference load, at which sweeps are
+                                  solved before ko_load_apply */
+    ko_load load;              /* `load:` (mode constant without one) */
     double flex_start, flex_stop, flex_step; /* flexion.* (deg) */
     size_t nframes;
     double *theta;            /* nframes angles (deg) */

@@ -94,6 +94,9 @@ int ko_cmd_sweep(int argc, char *const *argv, FILE *out, FILE *err)
     double t0 = ko_now();
     st = ko_sweep_run(m, p->theta, NULL, p->fq, p->nframes, p->x0, p->weights,
                       &p->solver, frames, &stats);
+    if (st == KO_OK) /* load.mode measured or rig: each frame's Fq */
+        st = ko_load_apply(&p->load, p->cls, frames, p->nframes,
+                           p->solver.stop_on_failure, &stats);
     double dt = ko_now() - t0;
     if (st != KO_OK) {
         fprintf(err, "kneeopt: error: sweep failed: %s\n", ko_status_str(st));

@@ -52,6 +52,11 @@ const char *ko_assembly_token(int a)
 struct ko_design_ws {
     void *params;     /* the candidate's parameters */
     ko_frame *frames; /* nframes */
+    ko_frame *rframes; /* under a load mode other than constant: the
+                          frames as solved, at the constant load p->fq,
+                          before ko_load_apply (the warm start and the
+                          gradient's linearisation need them: a rig's
+                          frame at Fq = 0 has no forces to scale) */
     size_t nframes;
     /* of the last evaluation, for ko_design_smooth_values */
     size_t nconverged;                 /* leading frames converged */
@@ -76,7 +81,10 @@ int ko_design_ws_create(const ko_problem *p, ko_design_ws **out)
     w->params = malloc(p->cls->params_size);
     w->frames = malloc(p->nframes * sizeof *w->frames);
     w->nframes = p->nframes;
-    if (!w->params || !w->frames) {
+    if (p->load.mode != KO_LOAD_CONSTANT)
+        w->rframes = malloc(p->nframes * sizeof *w->rframes);
+    if (!w->params || !w->frames ||
+        (p->load.mode != KO_LOAD_CONSTANT && !w->rframes)) {
         ko_design_ws_destroy(w);
         return KO_ERR_NOMEM;
     }
@@ -90,6 +98,7 @@ void ko_design_ws_destroy(ko_design_ws *ws)
         return;
     free(ws->params);
     free(ws->frames);
+    free(ws->rframes);
     free(ws->hparams);
     free(ws->gparams);
     free(ws->gframes);
@@ -472,6 +481,15 @@ static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
     ko_model_destroy(m);
     if (st != KO_OK)
         return st;
+    if (ws->rframes) {
+        /* the load mode's force at each frame: the solved frames scaled
+         * (kneeopt/load.h); a frame the rig cannot balance fails here */
+        memcpy(ws->rframes, ws->frames, p->nframes * sizeof *ws->frames);
+        st = ko_load_apply(&p->load, p->cls, ws->frames, p->nframes,
+                           so.stop_on_failure, &stats);
+        if (st != KO_OK)
+            return st;
+    }
     e->nconverged = stats.nconverged;
     ws->nconverged = stats.first_failed; /* the leading converged run */
 
@@ -648,15 +666,17 @@ int ko_design_prepare(ko_problem *p, ko_design_eval *nominal, char *err,
         return st;
     ko_design_nominal(p, v);
     st = evaluate(p, v, ws, p->x0, &e);
-    if (st == KO_OK && !ws->frames[0].converged) {
+    /* the first frame as solved (before a load mode scales it) */
+    const ko_frame *f0 = ws->rframes ? ws->rframes : ws->frames;
+    if (st == KO_OK && !f0[0].converged) {
         snprintf(err, errlen,
                  "%s: the nominal design does not assemble at "
                  "theta = %g deg (%s); check solver.initial_guess",
-                 p->path, p->theta[0], ko_reason_token(ws->frames[0].reason));
+                 p->path, p->theta[0], ko_reason_token(f0[0].reason));
         st = KO_ERR_INPUT;
     }
     if (st == KO_OK) {
-        memcpy(d->x0_warm, ws->frames[0].x, sizeof d->x0_warm);
+        memcpy(d->x0_warm, f0[0].x, sizeof d->x0_warm);
         d->prepared = 1;
         if (nominal)
             *nominal = e;
@@ -831,13 +851,17 @@ int ko_design_gradient(const ko_problem *p, ko_design_ws *ws, const double *v,
     int st = ko_model_create(cls, ws->params, &m0, err, sizeof err);
     if (st != KO_OK)
         return st == KO_ERR_NOMEM ? st : 1;
+    /* linearised at the frames as solved; a load mode scales the
+     * linearised frames after, so that dFq/dv = -M dma_eff/dv / ma_eff^2
+     * under the rig follows from ma_eff's derivative */
+    const ko_frame *rf = ws->rframes ? ws->rframes : ws->frames;
     const size_t per = (size_t)(nx * nx + 2 * nx);
     for (size_t k = 0; k < nf && st == KO_OK; k++) {
         ko_frame_ctx ctx;
         double *LU = ws->glu + k * per, *dinv = LU + nx * nx, *r0 = dinv + nx;
         double amax = 0.0;
-        if (ko_model_frame(m0, p->theta[k], ws->frames[k].fq, &ctx) != 0 ||
-            cls->residual(m0->self, &ctx, ws->frames[k].x, r0, LU) != 0) {
+        if (ko_model_frame(m0, p->theta[k], rf[k].fq, &ctx) != 0 ||
+            cls->residual(m0->self, &ctx, rf[k].x, r0, LU) != 0) {
             st = 1;
             break;
         }
@@ -877,10 +901,10 @@ int ko_design_gradient(const ko_problem *p, ko_design_ws *ws, const double *v,
                          *r0 = dinv + nx;
             ko_frame *g = &ws->gframes[k];
             double rj[KO_MAX_X];
-            *g = ws->frames[k];
+            *g = rf[k];
             g->fq = fqj;
             if (ko_model_frame(mj, p->theta[k], fqj, &ctx) != 0 ||
-                cls->residual(mj->self, &ctx, ws->frames[k].x, rj, NULL) != 0) {
+                cls->residual(mj->self, &ctx, rf[k].x, rj, NULL) != 0) {
                 st = 1;
                 break;
             }
@@ -894,6 +918,13 @@ int ko_design_gradient(const ko_problem *p, ko_design_ws *ws, const double *v,
                 st = 1;
         }
         ko_model_destroy(mj);
+        if (st == KO_OK && ws->rframes) {
+            ko_sweep_stats gs = {.nframes = nf, .nconverged = nf,
+                                 .first_failed = nf};
+            st = ko_load_apply(&p->load, cls, ws->gframes, nf, 1, &gs);
+            if (st == KO_OK && gs.nconverged != nf)
+                st = 1; /* the perturbed design cannot carry the load */
+        }
         if (st != KO_OK)
             break;
         double obj[KO_MAX_OBJ];

@@ -60,4 +60,12 @@ int ko_ld_frame_index(loader *L, const ko_problem *p, const ko_ynode *n,
  * `design:` key. */
 int ko_ld_design(loader *L, ko_problem *p);
 
+/* The load section (io/load_read.c): the mode, its table or rig; p->load
+ * stays constant without a `load:` key.  ko_ld_load_check, once the
+ * flexion range, study and design are read, checks that the load is
+ * defined at every frame and that nothing varies quadriceps.force when
+ * it is not the load. */
+int ko_ld_load(loader *L, ko_problem *p);
+int ko_ld_load_check(loader *L, ko_problem *p);
+
 #endif

@@ -842,9 +842,21 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
     /* Load and flexion range. */
     /* forces scale with it: any load in range gives the same geometry; a
      * vanishing, denormal or absurd one is a typing error */
-    if ((st = ko_ld_number(&L, "quadriceps.force", "N", KO_FQ_MIN, 0,
-                           KO_FQ_MAX, NULL, &p->fq)))
+    if ((st = ko_ld_load(&L, p)))
         goto fail;
+    if (p->load.mode == KO_LOAD_CONSTANT) {
+        if ((st = ko_ld_number(&L, "quadriceps.force", "N", KO_FQ_MIN, 0,
+                               KO_FQ_MAX, NULL, &p->fq)))
+            goto fail;
+    } else {
+        /* not the load (a base file may give it): sweeps are solved at
+         * the model's reference load and rescaled per frame */
+        double unused;
+        if ((st = ko_ld_number(&L, "quadriceps.force", "N", KO_FQ_MIN, 0,
+                               KO_FQ_MAX, &p->cls->fq_ref, &unused)))
+            goto fail;
+        p->fq = p->cls->fq_ref;
+    }
     if ((st = ko_ld_number(&L, "flexion.start", "deg", -90.0, 0, 180.0, NULL,
                            &p->flex_start)) ||
         (st = ko_ld_number(&L, "flexion.stop", "deg", p->flex_start, 0, 180.0,
@@ -925,7 +937,8 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
         ko_solver_opts_resolve(&o, &p->solver);
     }
 
-    if ((st = read_study(&L, p)) || (st = ko_ld_design(&L, p)))
+    if ((st = read_study(&L, p)) || (st = ko_ld_design(&L, p)) ||
+        (st = ko_ld_load_check(&L, p)))
         goto fail;
 
     /* Anything not consumed is a key this program does not know. */

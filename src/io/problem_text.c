@@ -132,6 +132,30 @@ int ko_problem_write_canonical(FILE *f, const ko_problem *p)
     }
     fputs("quadriceps.force: ", f);
     num(f, p->fq);
+    /* the load mode only when it is not constant: a problem without a
+     * `load:` section keeps the text (and the fingerprint) it had */
+    if (p->load.mode == KO_LOAD_MEASURED) {
+        fputs("\nload.mode: measured\nload.table: [", f);
+        for (size_t i = 0; i < p->load.table.n; i++) {
+            fputs(i ? ", [" : "[", f);
+            num(f, p->load.table.theta[i]);
+            fputs(", ", f);
+            num(f, p->load.table.fq[i]);
+            fputc(']', f);
+        }
+        fputc(']', f);
+    } else if (p->load.mode == KO_LOAD_RIG) {
+        const ko_rig *r = &p->load.rig;
+        fputs("\nload.mode: rig\nload.rig: {load: ", f);
+        num(f, r->load);
+        fputs(", thigh: ", f);
+        num(f, r->thigh);
+        fputs(", shank: ", f);
+        num(f, r->shank);
+        fputs(", hip_offset: ", f);
+        num(f, r->hip_offset);
+        fputc('}', f);
+    }
     /* the angles are start + i * step, i < frames: these three say
      * which (a stop of 90 or 90.1 with a step of 0.2 is one sweep) */
     fputs("\nflexion: {start: ", f);

@@ -48,7 +48,7 @@ static const key_row common_rows[] = {
      "a short name for outputs (default: the file "
      "name)"},
     {"description", "", "no", "free text"},
-    {"quadriceps.force", "N", "yes",
+    {"quadriceps.force", "N", "yes (load.mode constant)",
      "quadriceps force Fq, 1e-30 to 1e12; forces scale linearly with "
      "it, and every frame is solved at the model's reference load "
      "(hinged 1000 N, natural 250 N) and scaled, so moment arms, "
@@ -77,6 +77,33 @@ static const key_row common_rows[] = {
     {"solver.max_halvings", "", "no",
      "flexion-step halvings before a frame is declared failed (default "
      "10)"},
+};
+
+static const key_row load_rows[] = {
+    {"load.mode", "", "no",
+     "`constant` (default): every frame at quadriceps.force; "
+     "`measured`: Fq against flexion from load.table; `rig`: at each "
+     "frame the Fq that balances a virtual Oxford rig's flexion moment "
+     "about the knee, Fq = M_rig / ma_eff (docs/loads.md).  Under "
+     "measured and rig, quadriceps.force is not the load (it may stay in "
+     "a base file, unused; it may not be varied) and no objective may "
+     "be per_fq; the frames' forces are the solved ones scaled, no new "
+     "solve; hinged and natural models"},
+    {"load.table", "", "with measured",
+     "a CSV file (path relative to the problem file): a header naming "
+     "the columns with units, `theta (deg)` (or `flexion`; deg or rad) "
+     "and `Fq (N)` (N or kN), other columns ignored, then rows with "
+     "flexion strictly increasing and Fq >= 0; linear between rows, and "
+     "the table must cover the flexion range"},
+    {"load.rig.load", "N", "with rig",
+     "vertical load pushing the hip towards the ankle (> 0)"},
+    {"load.rig.thigh", "cm", "with rig",
+     "hip centre to knee centre (> 0)"},
+    {"load.rig.shank", "cm", "with rig",
+     "knee centre to ankle centre (> 0)"},
+    {"load.rig.hip_offset", "cm", "no",
+     "horizontal distance of the hip's vertical guide from the ankle "
+     "centre (default 0); the hip must reach the guide at every frame"},
 };
 
 static const key_row study_rows[] = {
@@ -226,6 +253,15 @@ void ko_problem_reference(FILE *out)
         KO_MAX_PROBLEM_FILE_BYTES >> 20, KO_MAX_TABLE_FILE_BYTES >> 20);
     rows(out, common_rows, NROWS(common_rows));
     fprintf(out, "\n"
+                 "## Load keys (every command)\n"
+                 "\n"
+                 "Without a `load:` section every frame is solved at "
+                 "quadriceps.force.\n"
+                 "\n"
+                 "| key | unit | required | meaning |\n"
+                 "|---|---|---|---|\n");
+    rows(out, load_rows, NROWS(load_rows));
+    fprintf(out, "\n"
                  "## Study keys (`kneeopt study`)\n"
                  "\n"
                  "| key | unit | required | meaning |\n"
@@ -325,11 +361,12 @@ typedef int (*key_fn)(const char *key, void *ctx);
 static int each_key(const ko_problem *p, const ko_model_class *cls, key_fn fn,
                     void *ctx)
 {
-    const key_row *t[3] = {common_rows, study_rows, design_rows};
-    size_t n[3] = {NROWS(common_rows), NROWS(study_rows), NROWS(design_rows)};
+    const key_row *t[4] = {common_rows, load_rows, study_rows, design_rows};
+    size_t n[4] = {NROWS(common_rows), NROWS(load_rows), NROWS(study_rows),
+                   NROWS(design_rows)};
     char k[KO_KEY_MAX * 2];
     int r;
-    for (int s = 0; s < 3; s++)
+    for (int s = 0; s < 4; s++)
         for (size_t i = 0; i < n[s]; i++) {
             const char *key = t[s][i].key;
             size_t kl = strlen(key);

@@ -109,6 +109,7 @@ void ko_problem_destroy(ko_problem *p)
         free(p->study.axes[a].offsets);
     }
     free(p->design);
+    ko_fq_table_clear(&p->load.table);
     free(p->theta);
     free(p->params);
     free(p->path);

@@ -91,6 +91,9 @@ static void run_case(const ko_problem *p, ko_study_case *c, void *params)
     }
     c->status = ko_sweep_run(m, p->theta, NULL, fq, p->nframes, p->x0,
                              p->weights, &p->solver, c->frames, &c->stats);
+    if (c->status == KO_OK) /* load.mode measured or rig */
+        c->status = ko_load_apply(&p->load, p->cls, c->frames, p->nframes,
+                                  p->solver.stop_on_failure, &c->stats);
     if (c->status != KO_OK)
         snprintf(c->err, sizeof c->err, "sweep failed: %s",
                  ko_status_str(c->status));
