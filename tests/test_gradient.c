@@ -8,7 +8,8 @@
  * gradient code but the model), for every kind of design variable - scalar
  * geometry keys (hinge, ligament length, an attachment point), the
  * quadriceps force, and spline shape modes of both surfaces - in both
- * models, at several designs.
+ * models, at several designs, and under the virtual rig's load (Fq and Fr
+ * at equal task, load.mode rig).
  *
  * Tolerance: 1e-6 relative to the largest derivative of the same block
  * (an objective's or a margin's rows) with respect to the same variable.
@@ -90,6 +91,35 @@ static const char natural_design[] =
     "    - {name: Fr_max, quantity: Fr, aggregate: max, sense: minimize}\n"
     "  constraints:\n"
     "    contact_margin: 0\n";
+
+/* Under the virtual Oxford rig (issue 10 part 5): the quadriceps force
+ * of each frame is M_rig / ma_eff, so the objectives on Fq and Fr carry
+ * the derivative of 1 / ma_eff as well. */
+static const char rig_design[] =
+    "base: " KO_SOURCE_DIR "/problems/hinged_thesis.yaml\n"
+    "name: grad_rig\n"
+    "flexion: {start: 0, stop: 90, step: 2}\n"
+    "load:\n"
+    "  mode: rig\n"
+    "  rig: {load: 200, thigh: 42, shank: 40, hip_offset: 3}\n"
+    "design:\n"
+    "  variables:\n"
+    "    - {key: hinge.x, lower: 2.95, upper: 3.95}\n"
+    "    - {key: hinge.y, lower: 5.5, upper: 6.5}\n"
+    "    - {key: ligament.length, lower: 6.6, upper: 7.3}\n"
+    "    - {key: shape.troch, lower: -0.08, upper: 0.08}\n"
+    "  shape_modes:\n"
+    "    - {name: troch, surface: femur.points, points: [9, 10, 11, 12, 13],"
+    " weights: [0.5, 1, 1, 1, 0.5]}\n"
+    "  objectives:\n"
+    "    - {name: Fq_max, quantity: Fq, aggregate: max, sense: minimize}\n"
+    "    - {name: Fr_max, quantity: Fr, aggregate: max, sense: minimize}\n"
+    "    - {name: Fq_mean, quantity: Fq, aggregate: mean, sense: minimize}\n"
+    "    - {name: Fr_at_60, quantity: Fr, aggregate: at, angle: 60,"
+    " sense: minimize}\n"
+    "  constraints:\n"
+    "    contact_margin: 0.1\n"
+    "    patellar_angle: {min: -30, max: 80}\n";
 
 static ko_problem *load(const char *name, const char *text)
 {
@@ -212,6 +242,18 @@ static void natural_gradient_matches_sweep_differences(void **state)
     ko_problem_destroy(p);
 }
 
+static void rig_gradient_matches_sweep_differences(void **state)
+{
+    (void)state;
+    ko_problem *p = load("rig.yaml", rig_design);
+    double v[KO_MAX_DVARS];
+    ko_design_nominal(p, v);
+    assert_true(check_design(p, v) <= 1e-6);
+    const double a[4] = {3.2, 6.1, 6.9, -0.03};
+    assert_true(check_design(p, a) <= 1e-6);
+    ko_problem_destroy(p);
+}
+
 static void failed_design_has_no_gradient(void **state)
 {
     (void)state;
@@ -276,6 +318,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(hinged_gradient_matches_sweep_differences),
         cmocka_unit_test(natural_gradient_matches_sweep_differences),
+        cmocka_unit_test(rig_gradient_matches_sweep_differences),
         cmocka_unit_test(failed_design_has_no_gradient),
         cmocka_unit_test(design_failing_at_its_first_frame_has_finite_values),
     };
