@@ -119,7 +119,9 @@ int ko_problem_model(const ko_problem *p, ko_model **out, char *err,
 /*
  * Writes what the problem means as text, one "key: value" line per
  * resolved value in a fixed order and spelling: the model and each of its
- * parameters (a table by its rows), quadriceps.force, the flexion angles
+ * parameters (a table by its rows), quadriceps.force, the load mode
+ * when it is not constant (a measured table by its rows, the rig's
+ * values; a problem without `load:` keeps its text), the flexion angles
  * (start, step, frames), the solver settings, the study and the design
  * section.  Numbers are the shortest text that reads back exactly.  Left
  * out, as they change no result: comments and formatting, which file

@@ -22,6 +22,13 @@ int ko_sweep_plot(const char *path, const char *title,
         forces[nf++] = "Fr";
     if (ko_frames_column(cls, "Fpl") >= 0)
         forces[nf++] = "Fpl";
+    /* the quadriceps force too when it varies (a measured or rig load,
+     * kneeopt/load.h); a constant one would only be a flat line */
+    int vary = 0;
+    for (size_t k = 1; k < n && !vary; k++)
+        vary = frames[k].fq != frames[0].fq;
+    if (vary && ko_frames_column(cls, "Fq") >= 0)
+        forces[nf++] = "Fq";
     for (int j = 0; j < cls->nout && na < MAXQ; j++)
         if (strncmp(cls->out_names[j], "ma_", 3) == 0)
             arms[na++] = cls->out_names[j];
