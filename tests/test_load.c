@@ -330,6 +330,53 @@ static void rig_frames_equal_direct_solves_at_their_load(void **state)
     ko_problem_destroy(p);
 }
 
+/* A frame whose ma_eff is not > 0 cannot be balanced: it fails with
+ * no_extension_moment, the frames after it are not reached when the
+ * sweep stops on failure (a design search), and the totals follow. */
+static void rig_frame_without_extension_moment_fails(void **state)
+{
+    (void)state;
+    ko_problem *p = load_text("rig4.yaml", rig_problem);
+    ko_sweep_stats st;
+    ko_frame *fr = sweep(p, &st);
+    ko_model *m = NULL;
+    char err[512];
+    assert_int_equal(ko_problem_model(p, &m, err, sizeof err), KO_OK);
+    /* solved again at the constant load, with one frame's moment arm
+     * made negative by hand */
+    assert_int_equal(ko_sweep_run(m, p->theta, NULL, p->fq, p->nframes, p->x0,
+                                  p->weights, &p->solver, fr, &st),
+                     KO_OK);
+    const int cma = ko_frames_column(p->cls, "ma_eff") - KO_MAX_X;
+    fr[40].out[cma] = -0.1;
+    ko_frame keep = fr[39];
+    assert_int_equal(ko_load_apply(&p->load, p->cls, fr, p->nframes, 1, &st),
+                     KO_OK);
+    assert_int_equal((int)st.nconverged, 40);
+    assert_int_equal((int)st.first_failed, 40);
+    assert_false(fr[40].converged);
+    assert_string_equal(ko_reason_token(fr[40].reason), "no_extension_moment");
+    for (size_t k = 41; k < p->nframes; k++) {
+        assert_false(fr[k].converged);
+        assert_int_equal(fr[k].reason, KO_REASON_NOT_REACHED);
+    }
+    /* the frames before it carry the rig's load */
+    assert_true(fr[39].fq > 0 && fr[39].fq != keep.fq);
+    /* not stopping: only that frame fails */
+    assert_int_equal(ko_sweep_run(m, p->theta, NULL, p->fq, p->nframes, p->x0,
+                                  p->weights, &p->solver, fr, &st),
+                     KO_OK);
+    fr[40].out[cma] = NAN;
+    assert_int_equal(ko_load_apply(&p->load, p->cls, fr, p->nframes, 0, &st),
+                     KO_OK);
+    assert_int_equal((int)st.nconverged, (int)p->nframes - 1);
+    assert_false(fr[40].converged);
+    assert_true(fr[41].converged);
+    ko_model_destroy(m);
+    free(fr);
+    ko_problem_destroy(p);
+}
+
 /* --set load.*: the rig is linear in its load, so twice the load is
  * twice every force; the geometry keys change the moment as the closed
  * form says. */
@@ -525,6 +572,7 @@ int main(void)
         cmocka_unit_test(measured_mode_scales_the_constant_sweep),
         cmocka_unit_test(rig_balances_the_external_moment_at_every_frame),
         cmocka_unit_test(rig_frames_equal_direct_solves_at_their_load),
+        cmocka_unit_test(rig_frame_without_extension_moment_fails),
         cmocka_unit_test(rig_keys_can_be_set_from_the_command_line),
         cmocka_unit_test(bad_load_tables_exit_2_naming_file_and_line),
         cmocka_unit_test(bad_load_sections_are_refused),
