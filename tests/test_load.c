@@ -403,6 +403,16 @@ static void rig_keys_can_be_set_from_the_command_line(void **state)
     assert_int_equal(ko_problem_load(path, sets + 1, 1, &b, err, sizeof err),
                      KO_OK);
     assert_true(b->load.rig.hip_offset == 0);
+    ko_problem_destroy(b);
+    /* quadriceps.force from the base file is unused; asked for on the
+     * command line it would be ignored, so it is refused */
+    const char *q[1] = {"quadriceps.force=500"};
+    b = NULL;
+    assert_int_equal(ko_problem_load(path, q, 1, &b, err, sizeof err),
+                     KO_ERR_INPUT);
+    assert_null(b);
+    assert_non_null(strstr(err, "--set quadriceps.force: not the load"));
+    b = NULL;
     ko_problem_destroy(a);
     ko_problem_destroy(b);
 }

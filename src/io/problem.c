@@ -850,7 +850,17 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
             goto fail;
     } else {
         /* not the load (a base file may give it): sweeps are solved at
-         * the model's reference load and rescaled per frame */
+         * the model's reference load and rescaled per frame.  Asked for
+         * on the command line it would be ignored: refused. */
+        const ko_ynode *qn = ko_ynode_get(L.root, "quadriceps.force");
+        if (qn && qn->line == 0) {
+            st = ko_ld_fail_at(&L, qn, "quadriceps.force", KO_ERR_INPUT,
+                               "not the load under load.mode %s (each "
+                               "frame's Fq comes from load.*); set load.* "
+                               "instead",
+                               ko_load_mode_token(p->load.mode));
+            goto fail;
+        }
         double unused;
         if ((st = ko_ld_number(&L, "quadriceps.force", "N", KO_FQ_MIN, 0,
                                KO_FQ_MAX, &p->cls->fq_ref, &unused)))

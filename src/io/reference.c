@@ -86,8 +86,8 @@ static const key_row load_rows[] = {
      "frame the Fq that balances a virtual Oxford rig's flexion moment "
      "about the knee, Fq = M_rig / ma_eff (docs/loads.md).  Under "
      "measured and rig, quadriceps.force is not the load (it may stay in "
-     "a base file, unused; it may not be varied) and no objective may "
-     "be per_fq; the frames' forces are the solved ones scaled, no new "
+     "a base file, unused; it may not be varied or given with --set) and "
+     "no objective may be per_fq; the frames' forces are the solved ones scaled, no new "
      "solve; hinged and natural models"},
     {"load.table", "", "with measured",
      "a CSV file (path relative to the problem file): a header naming "
