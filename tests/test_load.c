@@ -144,11 +144,11 @@ static void measured_mode_scales_the_constant_sweep(void **state)
     char csv[512];
     /* flexion 0, 45, 90 deg as radians; Fq 0.2, 0.6, 1.4 kN */
     snprintf(csv, sizeof csv,
-             "# hand-made\n"
-             "time (s), flexion (rad), PF (N), Fq (kN)\n"
-             "0, %.17g, 1, 0.2\n"
-             "1, %.17g, 2, 0.6\n"
-             "2, %.17g, 3, 1.4\n",
+             "\xEF\xBB\xBF# hand-made, with a byte-order mark\r\n"
+             "time (s), flexion [rad], PF (N), Fq (kN)\r\n"
+             "0, %.17g, 1, 0.2\r\n"
+             "1, %.17g, 2, 0.6\r\n"
+             "2, %.17g, 3, 1.4\r\n",
              0.0, 45.0 * DEG, 90.0 * DEG);
     write_file(tmp_path("fq.csv"), csv);
     ko_problem *p = load_text("measured.yaml", measured_problem);

@@ -94,7 +94,9 @@ static int read_table(loader *L, ko_problem *p, const ko_ynode *n,
     const char *cl;
     size_t len;
     ko_lines it;
-    ko_lines_init(&it, text, tlen);
+    /* a UTF-8 byte-order mark, as spreadsheets write, is no column name */
+    size_t bom = tlen >= 3 && !memcmp(text, "\xEF\xBB\xBF", 3) ? 3 : 0;
+    ko_lines_init(&it, text + bom, tlen - bom);
 #define FAIL(status, ...)                                                      \
     do {                                                                       \
         int o_ = snprintf(L->err, L->errlen, "%s:%d: ", path, it.lineno);      \
