@@ -5,6 +5,8 @@
 #include <stddef.h>
 #include <stdio.h>
 
+#include "kneeopt/design.h"
+
 /* Exit statuses. */
 enum {
     KO_EXIT_OK = 0,      /* success */
@@ -87,6 +89,56 @@ struct ko_problem;
  * with *out set, or the exit status to return. */
 int ko_cli_load(FILE *err, const char *path, const char *const *sets,
                 size_t nsets, int need_design, struct ko_problem **out);
+
+/* ---- the one design a command looks at (point.c) ---- */
+
+/*
+ * sweep, evaluate and animate show one point of a problem.  On a problem
+ * with a `design:` section, a --set KEY=VALUE whose KEY is a design
+ * variable (shape.NAME, or a key listed in design.variables) sets the
+ * design vector, exactly as `kneeopt evaluate` does; the other --set
+ * values override the problem file.  The point is then that design, swept
+ * as a search evaluates it (ko_design_evaluate: its warm-started first
+ * assembly, the design's branch-jump rule, the sweep stopping at its first
+ * failed frame), so that a row of pareto.csv given as --set values gives
+ * the same frames, and so the same objectives, as curves/ of the search.
+ * Without a design variable set (and need_design 0) the point is the
+ * problem file's own sweep, as before design problems existed.
+ */
+typedef struct ko_cli_point {
+    struct ko_problem *p; /* owned: the problem with the plain overrides */
+    int is_design;        /* 1: the point is design v of p->design */
+    int ndesign;          /* --set values that named design variables */
+    double v[KO_MAX_DVARS]; /* the design (p->design's order): the
+                               nominal values but for those set */
+    char title[512];        /* "NAME (key=value, ...)": plot titles */
+} ko_cli_point;
+
+/* Reads c->problem with c->sets split as above (need_design: the file
+ * must have a `design:` section, and the point is always a design).
+ * Prints errors (a shape.NAME the problem has no design variable for, a
+ * value that is no finite number or outside the key's range) and notes
+ * (a design value outside its bounds, unless c->quiet).  Returns
+ * KO_EXIT_OK with *pt filled (free with ko_cli_point_free), or the exit
+ * status to return. */
+int ko_cli_point_load(FILE *err, const ko_cli_common *c, int need_design,
+                      ko_cli_point *pt);
+void ko_cli_point_free(ko_cli_point *pt); /* NULL or freed: no-op */
+
+/* The point's model (a design's parameters with its shape modes applied)
+ * in *out (free with ko_model_destroy): for drawing its geometry.
+ * Returns KO_EXIT_OK or the exit status, the error printed. */
+int ko_cli_point_model(FILE *err, const ko_cli_point *pt,
+                       struct ko_model **out);
+
+/* The point's sweep into frames (pt->p->nframes, caller-owned) and
+ * stats (may be NULL); for a design also its evaluation in *e (may be
+ * NULL; a design whose parameters make no model has e->reason
+ * KO_DREASON_GEOMETRY and every frame not_reached).  Prepares the design
+ * on first use.  Returns KO_EXIT_OK or the exit status, the error
+ * printed. */
+int ko_cli_point_sweep(FILE *err, ko_cli_point *pt, struct ko_frame *frames,
+                       struct ko_sweep_stats *stats, struct ko_design_eval *e);
 
 int ko_cmd_sweep(int argc, char *const *argv, FILE *out, FILE *err);
 int ko_cmd_study(int argc, char *const *argv, FILE *out, FILE *err);

@@ -4,6 +4,7 @@
 #include "io/csv.h"
 #include "io/json.h"
 #include "io/frames.h"
+#include "plot/sweep_plot.h"
 #include "kneeopt/design.h"
 #include "kneeopt/problem.h"
 #include "kneeopt/status.h"
@@ -11,14 +12,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-
-static int find_var(const ko_design_def *d, const char *key, size_t len)
-{
-    for (int i = 0; i < d->nvars; i++)
-        if (strlen(d->vars[i].key) == len && !strncmp(d->vars[i].key, key, len))
-            return i;
-    return -1;
-}
 
 static void write_csv(FILE *fp, const ko_design_def *d, size_t nframes,
                       const double *v, const ko_design_eval *e)
@@ -100,11 +93,11 @@ int ko_cmd_evaluate(int argc, char *const *argv, FILE *out, FILE *err)
 {
     ko_args a = {argc, argv, 1, NULL, NULL, 0, ""};
     ko_cli_common c = {.cmd = "evaluate"};
-    const char *curves = NULL;
+    const char *curves = NULL, *plot = NULL;
     int json = 0;
     const char *o;
 
-    while ((o = ko_args_next(&a, KO_CLI_COMMON_VALUES "|curves"))) {
+    while ((o = ko_args_next(&a, KO_CLI_COMMON_VALUES "|curves|plot"))) {
         int h = ko_cli_common_opt(&a, o, &c, out, err);
         if (h < 0)
             return c.exit;
@@ -120,6 +113,16 @@ int ko_cmd_evaluate(int argc, char *const *argv, FILE *out, FILE *err)
                                           "file (standard output is the "
                                           "evaluation's); name a CSV file");
             curves = a.value;
+        } else if (!strcmp(o, "plot")) {
+            if (!a.value || !*a.value)
+                return ko_cli_usage_error(err, "evaluate",
+                                          "--plot needs a file");
+            if (!strcmp(a.value, "-"))
+                return ko_cli_usage_error(err, "evaluate",
+                                          "--plot -: the plot goes to a "
+                                          "file (standard output is the "
+                                          "evaluation's); name an SVG file");
+            plot = a.value;
         } else if (!strcmp(o, "json") && !a.value) {
             json = 1;
         } else {
@@ -131,91 +134,35 @@ int ko_cmd_evaluate(int argc, char *const *argv, FILE *out, FILE *err)
     if (rc != KO_EXIT_OK)
         return rc;
     const char *problem = c.problem, *output = c.output;
-    const char *const *sets = c.sets;
-    const size_t nsets = c.nsets;
     if ((rc = ko_cli_refuse_problem_output(err, "evaluate", problem, "-o",
                                            output)) != KO_EXIT_OK ||
         (rc = ko_cli_refuse_problem_output(err, "evaluate", problem, "--curves",
-                                           curves)) != KO_EXIT_OK)
+                                           curves)) != KO_EXIT_OK ||
+        (rc = ko_cli_refuse_problem_output(err, "evaluate", problem, "--plot",
+                                           plot)) != KO_EXIT_OK)
         return rc;
 
     /* Design-variable --set values go to the design vector; the others
-     * override the problem file.  The problem is read first without the
-     * design ones, to know which keys are design variables. */
+     * override the problem file (point.c, shared with sweep). */
     char msg[1024] = "";
-    ko_problem *p = NULL;
-    int st;
-    if ((rc = ko_cli_load(err, problem, NULL, 0, 1, &p)) != KO_EXIT_OK)
-        return rc;
-    rc = KO_EXIT_FAILURE;
-    double v[KO_MAX_DVARS];
-    int setv[KO_MAX_DVARS] = {0};
-    size_t nplain = 0;
-    const char *plain[KO_CLI_MAX_SETS];
-    for (size_t i = 0; i < nsets; i++) {
-        size_t kl = (size_t)(strchr(sets[i], '=') - sets[i]);
-        int j = find_var(p->design, sets[i], kl);
-        if (j < 0) {
-            plain[nplain++] = sets[i];
-            continue;
-        }
-        char *end;
-        const char *val = sets[i] + kl + 1;
-        double x = strtod(val, &end);
-        if (end == val || *end || !isfinite(x)) {
-            fprintf(err,
-                    "kneeopt: error: --set %.*s: '%s' is not a finite "
-                    "number\n",
-                    (int)kl, sets[i], val);
-            ko_problem_destroy(p);
-            return KO_EXIT_USAGE;
-        }
-        if (p->design->vars[j].kind == KO_DVAR_SCALAR &&
-            ko_problem_check_scalar(p, p->design->vars[j].key, x, msg,
-                                    sizeof msg) != KO_OK) {
-            fprintf(err, "kneeopt: error: --set %s\n", msg);
-            ko_problem_destroy(p);
-            return KO_EXIT_USAGE;
-        }
-        v[j] = x;
-        setv[j] = 1;
-    }
-    if (nplain) {
-        ko_problem_destroy(p);
-        p = NULL;
-        if ((rc = ko_cli_load(err, problem, plain, nplain, 1, &p)) !=
-            KO_EXIT_OK)
-            return rc;
-        rc = KO_EXIT_FAILURE;
-    }
-    ko_design_def *d = p->design;
-    double nom[KO_MAX_DVARS];
-    ko_design_nominal(p, nom);
-    for (int j = 0; j < d->nvars; j++) {
-        if (!setv[j])
-            v[j] = nom[j];
-        else if (!c.quiet &&
-                 (v[j] < d->vars[j].lower || v[j] > d->vars[j].upper))
-            fprintf(err,
-                    "kneeopt: note: %s = %g is outside its design range "
-                    "[%g, %g]\n",
-                    d->vars[j].key, v[j], d->vars[j].lower, d->vars[j].upper);
-    }
-
-    ko_design_ws *ws = NULL;
+    ko_cli_point pt;
+    ko_frame *frames = NULL;
     ko_design_eval e;
     ko_afile *af = NULL;
-    if ((st = ko_design_prepare(p, NULL, msg, sizeof msg)) != KO_OK) {
-        fprintf(err, "kneeopt: error: %s\n", msg);
-        rc = KO_EXIT_USAGE;
+    int st;
+    if ((rc = ko_cli_point_load(err, &c, 1, &pt)) != KO_EXIT_OK)
+        return rc;
+    const ko_problem *p = pt.p;
+    const ko_design_def *d = p->design;
+    const double *v = pt.v;
+    rc = KO_EXIT_FAILURE;
+    if (!(frames = malloc(p->nframes * sizeof *frames))) {
+        fprintf(err, "kneeopt: error: out of memory\n");
         goto done;
     }
-    if ((st = ko_design_ws_create(p, &ws)) != KO_OK ||
-        (st = ko_design_evaluate(p, v, ws, &e)) != KO_OK) {
-        fprintf(err, "kneeopt: error: evaluation failed: %s\n",
-                ko_status_str(st));
+    if ((rc = ko_cli_point_sweep(err, &pt, frames, NULL, &e)) != KO_EXIT_OK)
         goto done;
-    }
+    rc = KO_EXIT_FAILURE;
     FILE *fp = out;
     if (output && strcmp(output, "-") != 0) {
         if ((st = ko_afile_open(output, &af, msg, sizeof msg)) != KO_OK) {
@@ -242,12 +189,16 @@ int ko_cmd_evaluate(int argc, char *const *argv, FILE *out, FILE *err)
             fprintf(err, "kneeopt: error: %s\n", msg);
             goto done;
         }
-        ko_frames_write_csv(ko_afile_stream(cf), p->cls,
-                            ko_design_ws_frames(ws), p->nframes);
+        ko_frames_write_csv(ko_afile_stream(cf), p->cls, frames, p->nframes);
         if ((st = ko_afile_commit(cf, msg, sizeof msg)) != KO_OK) {
             fprintf(err, "kneeopt: error: %s\n", msg);
             goto done;
         }
+    }
+    if (plot && (st = ko_sweep_plot(plot, pt.title, p->cls, frames,
+                                    p->nframes, msg, sizeof msg)) != KO_OK) {
+        fprintf(err, "kneeopt: error: %s\n", msg);
+        goto done;
     }
     if (!e.feasible) {
         fprintf(err, "kneeopt: the design is infeasible: %s (%s)\n",
@@ -258,7 +209,7 @@ int ko_cmd_evaluate(int argc, char *const *argv, FILE *out, FILE *err)
     }
 done:
     ko_afile_abort(af);
-    ko_design_ws_destroy(ws);
-    ko_problem_destroy(p);
+    free(frames);
+    ko_cli_point_free(&pt);
     return rc;
 }

@@ -1,6 +1,7 @@
 /* cmd_sweep.c - `kneeopt sweep`: one flexion sweep to CSV. */
 #include "cli/cli.h"
 #include "io/atomic.h"
+#include "io/csv.h"
 #include "io/frames.h"
 #include "plot/sweep_plot.h"
 #include "kneeopt/problem.h"
@@ -17,6 +18,7 @@ int ko_cmd_sweep(int argc, char *const *argv, FILE *out, FILE *err)
     ko_args a = {argc, argv, 1, NULL, NULL, 0, ""};
     ko_cli_common c = {.cmd = "sweep"};
     const char *o, *plot = NULL;
+    int exact = 0;
 
     while ((o = ko_args_next(&a, KO_CLI_COMMON_VALUES "|plot"))) {
         int h = ko_cli_common_opt(&a, o, &c, out, err);
@@ -24,6 +26,10 @@ int ko_cmd_sweep(int argc, char *const *argv, FILE *out, FILE *err)
             return c.exit;
         if (h > 0)
             continue;
+        if (!strcmp(o, "exact") && !a.value) {
+            exact = 1;
+            continue;
+        }
         if (strcmp(o, "plot") != 0)
             return ko_cli_usage_error(err, "sweep", "unknown option '%s'",
                                       a.opt);
@@ -50,21 +56,17 @@ int ko_cmd_sweep(int argc, char *const *argv, FILE *out, FILE *err)
         return rc;
 
     char msg[1024] = "";
-    ko_problem *p = NULL;
-    ko_model *m = NULL;
+    ko_cli_point pt;
+    ko_problem *p;
     ko_frame *frames = NULL;
     ko_afile *af = NULL;
+    ko_design_eval e;
     int st;
 
-    if ((rc = ko_cli_load(err, problem, c.sets, c.nsets, 0, &p)) != KO_EXIT_OK)
+    if ((rc = ko_cli_point_load(err, &c, 0, &pt)) != KO_EXIT_OK)
         return rc;
+    p = pt.p;
     rc = KO_EXIT_FAILURE;
-    st = ko_problem_model(p, &m, msg, sizeof msg);
-    if (st != KO_OK) {
-        fprintf(err, "kneeopt: error: %s: %s\n", problem, msg);
-        rc = KO_EXIT_USAGE;
-        goto done;
-    }
     frames = malloc(p->nframes * sizeof *frames);
     if (!frames) {
         fprintf(err, "kneeopt: error: out of memory\n");
@@ -92,14 +94,20 @@ int ko_cmd_sweep(int argc, char *const *argv, FILE *out, FILE *err)
     }
     ko_sweep_stats stats;
     double t0 = ko_now();
-    st = ko_sweep_run(m, p->theta, NULL, p->fq, p->nframes, p->x0, p->weights,
-                      &p->solver, frames, &stats);
+    if ((rc = ko_cli_point_sweep(err, &pt, frames, &stats, &e)) !=
+        KO_EXIT_OK)
+        goto done;
+    rc = KO_EXIT_FAILURE;
     double dt = ko_now() - t0;
-    if (st != KO_OK) {
-        fprintf(err, "kneeopt: error: sweep failed: %s\n", ko_status_str(st));
+    if (pt.is_design && e.reason == KO_DREASON_GEOMETRY) {
+        fprintf(err, "kneeopt: error: %s: the design makes no model: %s\n",
+                problem, e.detail);
+        rc = KO_EXIT_USAGE;
         goto done;
     }
-    if (ko_frames_write_csv(fp, p->cls, frames, p->nframes) != KO_OK) {
+    if (ko_frames_write_csv_digits(fp, p->cls, frames, p->nframes,
+                                   exact ? KO_CSV_DIGITS_EXACT
+                                         : KO_FRAMES_DIGITS) != KO_OK) {
         /* (standard output is checked, and reported, by ko_cli_main) */
         if (af)
             fprintf(err, "kneeopt: error: writing %s failed\n", output);
@@ -115,7 +123,7 @@ int ko_cmd_sweep(int argc, char *const *argv, FILE *out, FILE *err)
     } else {
         fflush(fp);
     }
-    if (plot && (st = ko_sweep_plot(plot, p->name, p->cls, frames, p->nframes,
+    if (plot && (st = ko_sweep_plot(plot, pt.title, p->cls, frames, p->nframes,
                                     msg, sizeof msg)) != KO_OK) {
         fprintf(err, "kneeopt: error: %s\n", msg);
         goto done;
@@ -125,9 +133,13 @@ int ko_cmd_sweep(int argc, char *const *argv, FILE *out, FILE *err)
         fprintf(err,
                 "kneeopt: warning: %zu of %zu frames did not converge; the "
                 "first at theta = %g deg: %s (%s).  Every frame is written, "
-                "failed ones with converged = 0.\n",
+                "failed ones with converged = 0%s.\n",
                 stats.nframes - stats.nconverged, stats.nframes, f->theta,
-                ko_reason_token(f->reason), ko_reason_message(f->reason));
+                ko_reason_token(f->reason), ko_reason_message(f->reason),
+                pt.is_design ? " (a design's sweep stops at its first "
+                               "failed frame: the later ones are "
+                               "not_reached)"
+                             : "");
         rc = KO_EXIT_FAILURE;
     } else {
         if (!quiet)
@@ -141,10 +153,12 @@ int ko_cmd_sweep(int argc, char *const *argv, FILE *out, FILE *err)
                     output ? "; wrote " : "", output ? output : "");
         rc = KO_EXIT_OK;
     }
+    if (pt.is_design && !e.feasible && !quiet)
+        fprintf(err, "kneeopt: note: the design is infeasible: %s (%s)\n",
+                ko_dreason_token(e.reason), e.detail);
 done:
     ko_afile_abort(af);
     free(frames);
-    ko_model_destroy(m);
-    ko_problem_destroy(p);
+    ko_cli_point_free(&pt);
     return rc;
 }

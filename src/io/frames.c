@@ -8,8 +8,14 @@
 int ko_frames_write_csv(FILE *fp, const ko_model_class *cls,
                         const ko_frame *frames, size_t n)
 {
+    return ko_frames_write_csv_digits(fp, cls, frames, n, KO_FRAMES_DIGITS);
+}
+
+int ko_frames_write_csv_digits(FILE *fp, const ko_model_class *cls,
+                               const ko_frame *frames, size_t n, int digits)
+{
     ko_csv c;
-    ko_csv_init(&c, fp, KO_FRAMES_DIGITS);
+    ko_csv_init(&c, fp, digits);
     ko_csv_row_begin(&c);
     ko_csv_field_str(&c, "theta");
     for (int i = 0; i < cls->nx; i++)

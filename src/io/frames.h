@@ -21,4 +21,9 @@
 int ko_frames_write_csv(FILE *fp, const ko_model_class *cls,
                         const ko_frame *frames, size_t n);
 
+/* The same with `digits` significant digits (KO_CSV_DIGITS_EXACT: the
+ * shortest text that reads back to the same double). */
+int ko_frames_write_csv_digits(FILE *fp, const ko_model_class *cls,
+                               const ko_frame *frames, size_t n, int digits);
+
 #endif
