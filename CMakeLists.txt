@@ -135,6 +135,7 @@ install(FILES ${PROJECT_BINARY_DIR}/kneeoptConfig.cmake
 if(KNEEOPT_BUILD_TESTS)
   enable_testing()
   pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+  pkg_check_modules(EXPAT REQUIRED IMPORTED_TARGET expat)
   file(GLOB KNEEOPT_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/test_*.c)
   foreach(src ${KNEEOPT_TESTS})
     get_filename_component(name ${src} NAME_WE)
@@ -147,6 +148,10 @@ if(KNEEOPT_BUILD_TESTS)
     # tests that kill a running search need the real executable
     add_dependencies(${name} kneeopt_exe)
     target_link_libraries(${name} PRIVATE kneeopt_cli PkgConfig::CMOCKA)
+    if(name STREQUAL "test_plots")
+      # reads the SVGs back as XML (tests only)
+      target_link_libraries(${name} PRIVATE PkgConfig::EXPAT)
+    endif()
     add_test(NAME ${name} COMMAND ${name})
     set_tests_properties(${name} PROPERTIES
       ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=STDOUT;OMP_NUM_THREADS=2")

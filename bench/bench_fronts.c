@@ -529,7 +529,8 @@ int main(int argc, char **argv)
             np++;
         }
         ser[ns] =
-            (ko_plot_series){m->label, xs[ns], ys[ns], np, KO_PLOT_LINE, 0};
+            (ko_plot_series){.label = m->label, .x = xs[ns], .y = ys[ns],
+                             .n = np, .style = KO_PLOT_LINE};
         ns++;
     }
     /* the same, zoomed on the last 5 %: where the methods part */
@@ -550,11 +551,16 @@ int main(int argc, char **argv)
         zser[i].n = nz;
     }
     ko_plot_panel panels[2] = {
-        {"Hypervolume against CPU cost",
-         "log10 CPU cost (plain design evaluations)",
-         "hypervolume (% of the reference front)", ser, ns},
-        {"The last 5 %", "log10 CPU cost (plain design evaluations)",
-         "hypervolume (% of the reference front)", zser, ns}};
+        {.title = "Hypervolume against CPU cost",
+         .xlabel = "log10 CPU cost (plain design evaluations)",
+         .ylabel = "hypervolume (% of the reference front)",
+         .series = ser,
+         .nseries = ns},
+        {.title = "The last 5 %",
+         .xlabel = "log10 CPU cost (plain design evaluations)",
+         .ylabel = "hypervolume (% of the reference front)",
+         .series = zser,
+         .nseries = ns}};
     char title[256];
     snprintf(title, sizeof title, "Front quality on %s (%d threads)",
              keep ? keep->name : "", threads);

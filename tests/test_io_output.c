@@ -760,8 +760,12 @@ static void svg_plot_is_well_formed_and_escapes_text(void **state)
     assert_non_null(strstr(svg, "Fig &amp; &lt;1&gt;"));
     assert_non_null(strstr(svg, ">nominal<"));
     assert_null(strstr(svg, "<c>"));
-    /* a too long label wraps once, then ends in an ellipsis */
-    assert_null(strstr(svg, "cut off"));
+    /* a too long label wraps once, then ends in an ellipsis (the whole
+     * label stays in the data-series attribute, for scripts) */
+    assert_null(strstr(svg, "cut off<"));
+    assert_non_null(strstr(svg, "data-series=\"a legend label much too long "
+                                "to fit beside the plot even on two lines, so "
+                                "that its end is cut off\""));
     assert_non_null(strstr(svg, ">a legend label"));
     assert_non_null(strstr(svg, "\xE2\x80\xA6</tspan></text>"));
     assert_int_equal(count_temps(s->dir), 0);

@@ -63,6 +63,25 @@ typedef void (*ko_search_progress_fn)(void *ctx, const ko_search_progress *pr);
  * (about 230 bytes a design on disk, against about 38 in the store). */
 #define KO_SEARCH_CSV_AUTO 1000000
 
+/* What front.svg shows, handed to ko_search_opts.plot_front at each write
+ * of the front: every array borrowed for the call. */
+typedef struct ko_search_front {
+    const ko_problem *p;    /* the design problem (objectives, units) */
+    size_t n;               /* Pareto designs */
+    const double *obj;      /* n x nobj objectives, in their own sense */
+    size_t nsample;         /* feasible designs of the sample */
+    const double *sample;   /* nsample pairs of the first two objectives */
+    const double *nominal;  /* nobj objectives of the nominal design */
+    uint64_t evaluated;     /* designs evaluated so far */
+} ko_search_front;
+
+/* Draws front.svg into path (atomically); KO_OK or a status with err
+ * naming path.  The drawing lives above the search (plot/), which calls
+ * back through this. */
+typedef int (*ko_search_plot_fn)(void *ctx, const char *path,
+                                 const ko_search_front *front, char *err,
+                                 size_t errlen);
+
 typedef struct ko_search_opts {
     const char *algorithm;       /* a name of ko_search_algorithms();
                                     NULL = "sobol" */
@@ -94,6 +113,9 @@ typedef struct ko_search_opts {
                                     while running (0 = 60 s) */
     ko_search_progress_fn progress;
     void *progress_ctx;
+    ko_search_plot_fn plot_front; /* draws front.svg (two or more
+                                     objectives); NULL = no front.svg */
+    void *plot_ctx;
 } ko_search_opts;
 
 typedef struct ko_search_result {

@@ -90,6 +90,12 @@ struct ko_problem;
 int ko_cli_load(FILE *err, const char *path, const char *const *sets,
                 size_t nsets, int need_design, struct ko_problem **out);
 
+/* "NAME (key=value, ...)" into buf (cap bytes): the title of a plot of a
+ * run with those --set values; numbers shortened to 6 significant digits
+ * (the CSVs have them exactly). */
+void ko_cli_title(const char *name, const char *const *sets, size_t nsets,
+                  char *buf, size_t cap);
+
 /* ---- the one design a command looks at (point.c) ---- */
 
 /*

@@ -1,5 +1,6 @@
 /* cmd_optimize.c - `kneeopt optimize`: a design-space search. */
 #include "cli/cli.h"
+#include "plot/front_plot.h"
 #include "kneeopt/design.h"
 #include "kneeopt/problem.h"
 #include "kneeopt/sampler.h"
@@ -332,6 +333,10 @@ static int optimize(int argc, char *const *argv, FILE *out, FILE *err,
     sigaction(SIGHUP, &sa, &old_hup);
 
     ko_search_result res;
+    char front_title[512];
+    ko_cli_title(p->name, c.sets, c.nsets, front_title, sizeof front_title);
+    so.plot_front = ko_front_plot;
+    so.plot_ctx = front_title;
     st = ko_search_run(p, &so, &res, msg, sizeof msg);
 
     sigaction(SIGINT, &old_int, NULL);

@@ -1,5 +1,6 @@
 /* cmd_study.c - `kneeopt study`: a sensitivity study to a directory. */
 #include "cli/cli.h"
+#include "plot/study_plot.h"
 #include "io/atomic.h"
 #include "io/outdir.h"
 #include "io/study_out.h"
@@ -131,6 +132,11 @@ int ko_cmd_study(int argc, char *const *argv, FILE *out, FILE *err)
         goto done;
     }
     st = ko_study_write(p, r, dir, plot, msg, sizeof msg);
+    if (st == KO_OK && plot) {
+        char name[512];
+        ko_cli_title(p->name, c.sets, c.nsets, name, sizeof name);
+        st = ko_study_plot(p, r, dir, name, msg, sizeof msg);
+    }
     if (st != KO_OK) {
         fprintf(err, "kneeopt: error: %s\n", msg);
         goto done;

@@ -24,13 +24,10 @@ static int find_var(const ko_design_def *d, const char *key, size_t len)
     return -1;
 }
 
-/* "NAME (k=v, k=v)": the title of a plot of the point; numbers are
- * shortened to 6 significant digits (the CSV has them exactly). */
-static void make_title(ko_cli_point *pt, const char *const *sets,
-                       size_t nsets)
+void ko_cli_title(const char *name, const char *const *sets, size_t nsets,
+                  char *buf, size_t cap)
 {
-    size_t len = 0, cap = sizeof pt->title;
-    len += (size_t)snprintf(pt->title, cap, "%s", pt->p->name);
+    size_t len = (size_t)snprintf(buf, cap, "%s", name);
     for (size_t i = 0; i < nsets && len < cap; i++) {
         const char *eq = strchr(sets[i], '=');
         char *end;
@@ -38,14 +35,14 @@ static void make_title(ko_cli_point *pt, const char *const *sets,
         int kl = (int)(eq - sets[i]);
         const char *sep = i ? ", " : " (";
         if (end != eq + 1 && !*end && isfinite(x))
-            len += (size_t)snprintf(pt->title + len, cap - len, "%s%.*s=%.6g",
-                                    sep, kl, sets[i], x);
+            len += (size_t)snprintf(buf + len, cap - len, "%s%.*s=%.6g", sep,
+                                    kl, sets[i], x);
         else
-            len += (size_t)snprintf(pt->title + len, cap - len, "%s%s", sep,
+            len += (size_t)snprintf(buf + len, cap - len, "%s%s", sep,
                                     sets[i]);
     }
     if (nsets && len + 1 < cap)
-        snprintf(pt->title + len, cap - len, ")");
+        snprintf(buf + len, cap - len, ")");
 }
 
 int ko_cli_point_load(FILE *err, const ko_cli_common *c, int need_design,
@@ -129,7 +126,7 @@ int ko_cli_point_load(FILE *err, const ko_cli_common *c, int need_design,
                         d->vars[j].upper);
         }
     }
-    make_title(pt, c->sets, c->nsets);
+    ko_cli_title(pt->p->name, c->sets, c->nsets, pt->title, sizeof pt->title);
     return KO_EXIT_OK;
 }
 

@@ -1,10 +1,9 @@
-/* study_out.c - a study's CSV files and plot. */
+/* study_out.c - a study's CSV files (its pictures: plot/study_plot.c). */
 #include "io/study_out.h"
 #include "io/atomic.h"
 #include "io/outdir.h"
 #include "io/csv.h"
 #include "io/frames.h"
-#include "plot/svgplot.h"
 #include "kneeopt/status.h"
 
 #include <dirent.h>
@@ -244,117 +243,6 @@ static int write_sum(FILE *fp, const void *arg)
     return ko_study_write_summary(fp, a->p, a->r);
 }
 
-/* The curves plot: one panel per quantity, one line per case. */
-static int write_plot(const char *path, const ko_problem *p,
-                      const ko_study_result *r, char *err, size_t errlen)
-{
-    static const char *const qty[] = {"Fr", "ma_eff", "ma_eff_thesis"};
-    static const char *const ylab[] = {"PF contact force Fr (N)",
-                                       "effective moment arm ma_eff (cm)",
-                                       "ma_eff, thesis definition (cm)"};
-    enum { NQ = 3 };
-    const size_t nc = r->ncases, nf = r->nframes;
-    int st = KO_ERR_NOMEM;
-    double *x = malloc(nf * sizeof *x);
-    double *y = malloc(NQ * nc * nf * sizeof *y);
-    char(*labels)[160] = malloc(nc * sizeof *labels);
-    ko_plot_series *ser = malloc(NQ * nc * sizeof *ser);
-    ko_plot_panel panels[NQ];
-    size_t np = 0;
-    if (!x || !y || !labels || !ser)
-        goto done;
-    for (size_t k = 0; k < nf; k++)
-        x[k] = p->theta[k];
-    for (size_t i = 0; i < nc; i++) {
-        const ko_study_case *c = &r->cases[i];
-        int len = 0;
-        labels[i][0] = '\0';
-        for (int a = 0; a < p->study.naxes; a++)
-            len += snprintf(labels[i] + len, sizeof labels[i] - (size_t)len,
-                            "%s%s = %.5g (%+.3g)", a ? ", " : "",
-                            p->study.axes[a].key, c->values[a], c->offsets[a]);
-    }
-    for (int q = 0; q < NQ; q++) {
-        int col = ko_frames_column(p->cls, qty[q]);
-        if (col < 0)
-            continue;
-        for (size_t i = 0; i < nc; i++) {
-            const ko_study_case *c = &r->cases[i];
-            double *yy = y + ((size_t)q * nc + i) * nf;
-            for (size_t k = 0; k < nf; k++)
-                yy[k] = c->frames[k].converged
-                            ? ko_frames_value(&c->frames[k], col)
-                            : (double)NAN; /* failed frames are gaps */
-            ko_plot_series *s = &ser[(size_t)q * nc + i];
-            s->label = labels[i];
-            s->x = x;
-            s->y = yy;
-            s->n = nf;
-            s->style = KO_PLOT_LINE;
-            s->highlight = (long)i == r->nominal;
-        }
-        panels[np].title = qty[q];
-        panels[np].xlabel = "knee flexion theta (deg)";
-        panels[np].ylabel = ylab[q];
-        panels[np].series = &ser[(size_t)q * nc];
-        panels[np].nseries = nc;
-        np++;
-    }
-    {
-        char title[160];
-        snprintf(title, sizeof title, "%s: %s", p->name, p->study.name);
-        st = ko_svg_plot(path, title, panels, np, np > 1 ? 2 : 1, err, errlen);
-    }
-done:
-    free(x);
-    free(y);
-    free(labels);
-    free(ser);
-    return st;
-}
-
-/* Heat maps of a two-key study: quantity q over the grid, one panel per
- * summary angle. */
-static int write_heatmap(const char *path, const ko_problem *p,
-                         const ko_study_result *r, int q, const char *zlabel,
-                         char *err, size_t errlen)
-{
-    const ko_study_def *s = &p->study;
-    const size_t nx = s->axes[1].n, ny = s->axes[0].n, na = s->nangles;
-    double *z = malloc(na * nx * ny * sizeof *z);
-    ko_heat_panel *pan = malloc(na * sizeof *pan);
-    char(*titles)[64] = malloc(na * sizeof *titles);
-    int st = KO_ERR_NOMEM;
-    if (!z || !pan || !titles)
-        goto done;
-    for (size_t a = 0; a < na; a++) {
-        for (size_t j = 0; j < ny; j++)
-            for (size_t i = 0; i < nx; i++)
-                z[a * nx * ny + j * nx + i] =
-                    r->cases[j * nx + i].summary.at[a][q];
-        snprintf(titles[a], sizeof titles[a], "theta = %g deg", s->angles[a]);
-        pan[a].title = titles[a];
-        pan[a].xlabel = s->axes[1].key;
-        pan[a].ylabel = s->axes[0].key;
-        pan[a].nx = nx;
-        pan[a].ny = ny;
-        pan[a].x = s->axes[1].values;
-        pan[a].y = s->axes[0].values;
-        pan[a].z = z + a * nx * ny;
-    }
-    {
-        char title[160];
-        snprintf(title, sizeof title, "%s: %s", p->name, zlabel);
-        st = ko_svg_heatmap(path, title, pan, na, na > 1 ? 2 : 1, zlabel, err,
-                            errlen);
-    }
-done:
-    free(z);
-    free(pan);
-    free(titles);
-    return st;
-}
-
 int ko_study_write(const ko_problem *p, const ko_study_result *r,
                    const char *dir, int plot, char *err, size_t errlen)
 {
@@ -376,20 +264,7 @@ int ko_study_write(const ko_problem *p, const ko_study_result *r,
         sum_arg a = {p, r};
         st = write_one(path, write_sum, &a, err, errlen);
     }
-    if (st == KO_OK && plot) {
-        snprintf(path, dl + 64, "%s/curves.svg", dir);
-        st = write_plot(path, p, r, err, errlen);
-    }
     const int heat = plot && p->study.naxes == 2 && p->study.nangles > 0;
-    if (st == KO_OK && heat) {
-        snprintf(path, dl + 64, "%s/heatmap_ma_eff.svg", dir);
-        st = write_heatmap(path, p, r, 1, "ma_eff (cm)", err, errlen);
-        if (st == KO_OK) {
-            snprintf(path, dl + 64, "%s/heatmap_ma_eff_thesis.svg", dir);
-            st =
-                write_heatmap(path, p, r, 2, "ma_eff_thesis (cm)", err, errlen);
-        }
-    }
     if (st == KO_OK)
         remove_stale(dir, r->ncases, plot, heat);
     free(path);

@@ -11,13 +11,11 @@
  *   summary.csv     a row per case: varied values and offsets, frame
  *                   counts, summary figures, the case's CSV file name;
  *   case_NNN.csv    every frame of each case (ko_frames_write_csv);
- *   curves.svg      Fr, ma_eff and ma_eff_thesis against flexion, a line
- *                   per case, the nominal case highlighted (unless
- *                   plot == 0).
  * Every file is written atomically.  Afterwards the files an earlier
- * study left in dir that this one did not write (case_NNN.csv beyond its
- * cases, plots it did not draw) are removed: dir then holds what a study
- * into an empty directory would.  Returns KO_OK or KO_ERR_IO /
+ * study left in dir that this one does not write (case_NNN.csv beyond its
+ * cases; with plot == 0 its pictures, which the caller draws otherwise
+ * with ko_study_plot) are removed: dir then holds what a study into an
+ * empty directory would.  Returns KO_OK or KO_ERR_IO /
  * KO_ERR_NOMEM with err naming the path.
  */
 int ko_study_write(const ko_problem *p, const ko_study_result *r,

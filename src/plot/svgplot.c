@@ -39,6 +39,9 @@
 #define COL_GRID "#e6e6e6"
 #define COL_ZERO "#b3b3b3"
 #define COL_NODATA "#888888"
+#define COL_FAINT "#9A9A9A" /* context series (ko_plot_series.faint) */
+#define COL_GAP "#C0392B" /* failed frames: shading and crosses */
+#define LEG_CBAR_W 12.0 /* a line plot's colour bar width (px) */
 
 /*
  * Okabe & Ito (2008) palette without its yellow (#F0E442 is too light on
@@ -63,6 +66,8 @@ static const unsigned char VIRIDIS[16][3] = {
     {57, 86, 140},  {49, 104, 142}, {42, 120, 142}, {35, 136, 142},
     {31, 152, 139}, {34, 168, 132}, {53, 183, 121}, {84, 197, 104},
     {122, 209, 81}, {165, 219, 54}, {210, 226, 27}, {253, 231, 37}};
+
+static void viridis(double t, int rgb[3]);
 
 /* ------------------------------------------------------------ errors */
 
@@ -578,12 +583,13 @@ static void draw_axes(FILE *fp, const axis *ax, const axis *ay, double x0,
  */
 static void draw_labels(FILE *fp, const char *title, const char *xlabel,
                         const char *ylabel, double x0, double y0, double w,
-                        double h, double ylabw)
+                        double h, double ylabw, int note)
 {
     char attrs[64];
 
     snprintf(attrs, sizeof attrs, "font-weight=\"bold\" fill=\"%s\"", COL_TEXT);
-    text_el(fp, x0 + 0.5 * w, y0 - 10.0, FS_PANEL, "middle", attrs, title,
+    text_el(fp, x0 + 0.5 * w, y0 - (note ? 24.0 : 10.0), FS_PANEL, "middle",
+            attrs, title,
             w + 40.0, 0);
     snprintf(attrs, sizeof attrs, "fill=\"%s\"", COL_TEXT);
     text_el(fp, x0 + 0.5 * w, y0 + h + TICK_LEN + FS_TICK + 6.0 + FS_LABEL,
@@ -655,7 +661,29 @@ typedef struct plot_info {
     int has_data; /* at least one finite point */
     double ylabw; /* widest y tick label (px) */
     double legw;  /* legend width (px), 0 = no legend */
+    int cbar;     /* 1: series coloured by cval over [clo, chi] */
+    double clo, chi;
 } plot_info;
+
+/* Colour of series i ("#rrggbb" in buf): the palette's, or in a colour-bar
+ * panel viridis of its cval (highlighted series black). */
+static const char *series_col(const plot_info *pi, const ko_plot_series *s,
+                              size_t i, char buf[8])
+{
+    if (s->faint)
+        return COL_FAINT;
+    if (!pi || !pi->cbar)
+        return PALETTE[i % NPALETTE];
+    if (s->highlight)
+        return "#000000";
+    int rgb[3];
+    double t = pi->chi > pi->clo ? (s->cval - pi->clo) / (pi->chi - pi->clo)
+                                 : 0.5;
+    viridis(isfinite(t) ? t : 0.5, rgb);
+    snprintf(buf, 8, "#%02X%02X%02X", rgb[0] & 255, rgb[1] & 255,
+             rgb[2] & 255);
+    return buf;
+}
 
 static int point_ok(const ko_plot_series *s, size_t i)
 {
@@ -710,7 +738,7 @@ static int validate_plot(const ko_plot_panel *panels, size_t npanels, char *err,
  */
 static int is_ensemble(const ko_plot_panel *pa)
 {
-    return pa->nseries > NPALETTE * NDASHES;
+    return pa->nseries > NPALETTE * NDASHES || has_text(pa->cbar_label);
 }
 
 /* Legend text of a series: its label, plus why it is not visible. */
@@ -768,6 +796,9 @@ static void plot_layout(const ko_plot_panel *pa, plot_info *pi)
     size_t i, j, nleg = 0;
     char buf[512];
 
+    pi->cbar = has_text(pa->cbar_label);
+    pi->clo = HUGE_VAL;
+    pi->chi = -HUGE_VAL;
     for (i = 0; i < pa->nseries; i++) {
         const ko_plot_series *s = &pa->series[i];
         for (j = 0; j < s->n; j++) {
@@ -778,6 +809,12 @@ static void plot_layout(const ko_plot_panel *pa, plot_info *pi)
             ylo = fmin(ylo, s->y[j]);
             yhi = fmax(yhi, s->y[j]);
         }
+        if (pi->cbar && !s->highlight && isfinite(s->cval)) {
+            pi->clo = fmin(pi->clo, s->cval);
+            pi->chi = fmax(pi->chi, s->cval);
+        }
+        if (pi->cbar && !s->highlight)
+            continue; /* the colour bar stands for them */
         if (has_text(s->label)) {
             /* width of the longer line after wrapping at the cap */
             double f = CHAR_EM * FS_LEGEND * (s->highlight ? 1.1 : 1.0);
@@ -795,6 +832,25 @@ static void plot_layout(const ko_plot_panel *pa, plot_info *pi)
         }
     }
     pi->has_data = xlo <= xhi;
+    for (i = 0; pi->has_data && i < pa->ngaps; i++)
+        if (isfinite(pa->gaps[i].lo) && isfinite(pa->gaps[i].hi)) {
+            xlo = fmin(xlo, pa->gaps[i].lo);
+            xhi = fmax(xhi, pa->gaps[i].hi);
+        }
+    if (pa->ngaps && has_text(pa->gap_label)) {
+        tw = fmax(tw, CHAR_EM * FS_LEGEND *
+                          (double)text_len(pa->gap_label));
+        nleg++;
+    }
+    if (pi->cbar) {
+        if (!(pi->clo <= pi->chi))
+            pi->clo = pi->chi = 0.0;
+        tw = fmax(tw, fmin(CHAR_EM * FS_LEGEND *
+                               (double)text_len(pa->cbar_label),
+                           LEG_TEXT_MAX));
+        tw = fmax(tw, 70.0); /* the bar and its tick labels */
+        nleg++;
+    }
     if (pi->has_data) {
         axis_fit(&pi->ax, xlo, xhi, 0.04, PLOT_W, 1);
         axis_fit(&pi->ay, ylo, yhi, 0.06, PLOT_H, 0);
@@ -813,16 +869,18 @@ static void plot_layout(const ko_plot_panel *pa, plot_info *pi)
  * (unless opaque is set, for the legend).
  */
 static void series_stroke(FILE *fp, size_t i, int highlight, int ens,
-                          int opaque)
+                          int opaque, const char *col)
 {
     const char *dash = ens ? NULL : DASHES[(i / NPALETTE) % NDASHES];
 
     if (ens && !highlight) {
-        emit(fp, " stroke=\"%s\" stroke-width=\"1.1\"%s", PALETTE[i % NPALETTE],
-             opaque ? "" : " stroke-opacity=\"0.5\"");
+        emit(fp, " stroke=\"%s\" stroke-width=\"1.1\"%s", col,
+             opaque == 1   ? ""
+             : opaque == 2 ? " stroke-opacity=\"0.8\""
+                           : " stroke-opacity=\"0.5\"");
         return;
     }
-    emit(fp, " stroke=\"%s\" stroke-width=\"%s\"", PALETTE[i % NPALETTE],
+    emit(fp, " stroke=\"%s\" stroke-width=\"%s\"", col,
          highlight ? "2.8" : "1.6");
     if (dash)
         emit(fp, " stroke-dasharray=\"%s\"", dash);
@@ -845,8 +903,12 @@ static void draw_line(FILE *fp, const ko_plot_series *s, size_t i,
                  "stroke-width=\"5.5\" stroke-opacity=\"0.85\" d=\"");
     for (int pass = s->highlight ? 0 : 1; pass < 2; pass++) {
         if (pass == 1) {
+            char cb[8];
             fputs("<path class=\"line\"", fp);
-            series_stroke(fp, i, s->highlight, ens, 0);
+            if (has_text(s->label))
+                emit(fp, " data-series=\"%t\"", s->label);
+            series_stroke(fp, i, s->highlight, ens, pi->cbar ? 2 : 0,
+                          series_col(pi, s, i, cb));
             fputs(" d=\"", fp);
         }
         run = 0;
@@ -904,16 +966,23 @@ static int marker_shape(size_t i, int ens)
 static void draw_markers(FILE *fp, const ko_plot_series *s, size_t i,
                          const plot_info *pi, double x0, double y0, int ens)
 {
-    int faint = ens && !s->highlight;
-    double r = s->highlight ? 4.5 : faint ? 2.2 : 3.0;
+    int faint = (ens && !s->highlight) || s->faint;
+    double r = s->highlight ? 5.5 : s->faint ? 2.0 : faint ? 2.2 : 3.0;
     size_t j;
+    char cb[8];
 
     if (!series_has_data(s))
         return;
-    emit(fp,
-         "<g class=\"markers\" fill=\"%s\"%s stroke=\"#ffffff\" "
-         "stroke-width=\"0.8\">\n",
-         PALETTE[i % NPALETTE], faint ? " fill-opacity=\"0.5\"" : "");
+    emit(fp, "<g class=\"markers\"");
+    if (has_text(s->label))
+        emit(fp, " data-series=\"%t\"", s->label);
+    emit(fp, " fill=\"%s\"%s stroke=\"%s\" stroke-width=\"%s\">\n",
+         series_col(pi, s, i, cb),
+         s->faint ? " fill-opacity=\"0.45\""
+         : faint  ? " fill-opacity=\"0.5\""
+                  : "",
+         s->highlight ? COL_TEXT : s->faint ? "none" : "#ffffff",
+         s->highlight ? "1.4" : "0.8");
     for (j = 0; j < s->n; j++)
         if (point_ok(s, j))
             marker(fp, marker_shape(i, ens),
@@ -946,6 +1015,83 @@ static void draw_series(FILE *fp, const ko_plot_panel *pa, const plot_info *pi,
             if ((s->highlight != 0) == pass && s->style != KO_PLOT_LINE)
                 draw_markers(fp, s, i, pi, x0, y0, ens);
         }
+    /* annotations: beside the first finite point, towards the middle of
+     * the plot so that the text stays inside it */
+    for (i = 0; i < pa->nseries; i++) {
+        const ko_plot_series *s = &pa->series[i];
+        size_t j;
+        if (!has_text(s->annotation))
+            continue;
+        for (j = 0; j < s->n && !point_ok(s, j); j++)
+            ;
+        if (j == s->n)
+            continue;
+        double px = axis_map(&pi->ax, s->x[j], x0, PLOT_W);
+        double py = axis_map(&pi->ay, s->y[j], y0 + PLOT_H, -PLOT_H);
+        int right = px < x0 + 0.6 * PLOT_W, below = py < y0 + 0.25 * PLOT_H;
+        double tx = px + (right ? 18.0 : -18.0);
+        double ty = py + (below ? 26.0 : -18.0);
+        char attrs[160];
+        snprintf(attrs, sizeof attrs,
+                 "class=\"annotation\" font-weight=\"bold\" fill=\"%s\" "
+                 "stroke=\"#ffffff\" stroke-width=\"3\" "
+                 "paint-order=\"stroke\"",
+                 COL_TEXT);
+        /* a leader from the marker's edge to the text's corner */
+        emit(fp,
+             "<path fill=\"none\" stroke=\"%s\" stroke-width=\"1.2\" "
+             "d=\"M%n %nL%n %n\"/>\n",
+             COL_TEXT, px + (right ? 5.0 : -5.0), py + (below ? 5.0 : -5.0),
+             tx + (right ? -2.0 : 2.0), ty + (below ? -12.0 : 3.0));
+        text_el(fp, tx, ty, FS_LEGEND + 1.0, right ? "start" : "end", attrs,
+                s->annotation, 0.5 * PLOT_W, 0);
+    }
+}
+
+/* The gaps (failed frames): shading over the plot area, under the data. */
+static void draw_gaps(FILE *fp, const ko_plot_panel *pa, const plot_info *pi,
+                      double x0, double y0)
+{
+    for (size_t i = 0; i < pa->ngaps; i++) {
+        const ko_plot_gap *g = &pa->gaps[i];
+        if (!isfinite(g->lo) || !isfinite(g->hi))
+            continue;
+        double a = axis_map(&pi->ax, g->lo, x0, PLOT_W);
+        double b = axis_map(&pi->ax, g->hi, x0, PLOT_W);
+        if (b - a < 3.0) { /* one frame: still visible */
+            double c = 0.5 * (a + b);
+            a = c - 1.5;
+            b = c + 1.5;
+        }
+        emit(fp,
+             "<rect class=\"gap\" x=\"%n\" y=\"%n\" width=\"%n\" "
+             "height=\"%n\" fill=\"%s\" fill-opacity=\"0.13\"/>\n",
+             a, y0, b - a, PLOT_H, COL_GAP);
+    }
+}
+
+/* A cross (x) of half-size r at (x, y). */
+static void gap_cross(FILE *fp, double x, double y, double r)
+{
+    emit(fp,
+         "<path class=\"gap-marker\" fill=\"none\" stroke=\"%s\" "
+         "stroke-width=\"2\" stroke-linecap=\"round\" "
+         "d=\"M%n %nl%n %nm0 %nl%n %n\"/>\n",
+         COL_GAP, x - r, y - r, 2.0 * r, 2.0 * r, -2.0 * r, -2.0 * r,
+         2.0 * r);
+}
+
+/* Each gap's cross at the foot of the plot area, over the data. */
+static void draw_gap_marks(FILE *fp, const ko_plot_panel *pa,
+                           const plot_info *pi, double x0, double y0)
+{
+    for (size_t i = 0; i < pa->ngaps; i++) {
+        const ko_plot_gap *g = &pa->gaps[i];
+        if (!isfinite(g->lo) || !isfinite(g->hi))
+            continue;
+        gap_cross(fp, axis_map(&pi->ax, 0.5 * g->lo + 0.5 * g->hi, x0, PLOT_W),
+                  y0 + PLOT_H - 8.0, 4.0);
+    }
 }
 
 /*
@@ -953,22 +1099,24 @@ static void draw_series(FILE *fp, const ko_plot_panel *pa, const plot_info *pi,
  * bytes of t, line 2 = rest cut to maxch characters) with the first
  * baseline at y.
  */
-static void legend_row(FILE *fp, const ko_plot_series *s, size_t i, double x,
-                       double y, const char *t, size_t len1, const char *rest,
-                       size_t maxch, int ens)
+static void legend_row(FILE *fp, const plot_info *pi, const ko_plot_series *s,
+                       size_t i, double x, double y, const char *t, size_t len1,
+                       const char *rest, size_t maxch, int ens)
 {
     double ym = y - 0.35 * FS_LEGEND, xt = x + LEG_SAMPLE + 8.0;
+    char cb[8];
+    const char *col = series_col(pi, s, i, cb);
 
     if (s->style != KO_PLOT_MARKERS) {
         emit(fp, "<path fill=\"none\" stroke-linecap=\"round\"");
-        series_stroke(fp, i, s->highlight, ens, 1);
+        series_stroke(fp, i, s->highlight, ens, 1, col);
         emit(fp, " d=\"M%n %nh%n\"/>\n", x + 1.0, ym, LEG_SAMPLE - 2.0);
     }
     if (s->style != KO_PLOT_LINE) {
-        emit(fp, "<g fill=\"%s\" stroke=\"#ffffff\" stroke-width=\"0.8\">",
-             PALETTE[i % NPALETTE]);
+        emit(fp, "<g fill=\"%s\" stroke=\"%s\" stroke-width=\"%s\">", col,
+             s->highlight ? COL_TEXT : "#ffffff", s->highlight ? "1.4" : "0.8");
         marker(fp, marker_shape(i, ens), x + 0.5 * LEG_SAMPLE, ym,
-               s->highlight ? 4.5 : 3.0);
+               s->highlight ? 5.5 : 3.0);
         fputs("</g>\n", fp);
     }
     emit(fp, "<text x=\"%n\" y=\"%n\" font-size=\"%n\" fill=\"%s\"%s>", xt, y,
@@ -985,23 +1133,26 @@ static void legend_row(FILE *fp, const ko_plot_series *s, size_t i, double x,
 /*
  * Legend right of the plot area: highlighted series first, then the rest
  * in order; long labels wrap onto a second line; entries that do not fit
- * beside the plot collapse into "+ N more".
+ * beside the plot collapse into "+ N more".  Then the gaps' entry, and in
+ * a colour-bar panel the bar (for the series not highlighted).
  */
-static void draw_legend(FILE *fp, const ko_plot_panel *pa, double x, double y0,
-                        double textw)
+static void draw_legend(FILE *fp, const ko_plot_panel *pa, const plot_info *pi,
+                        size_t p, double x, double y0, double textw)
 {
     size_t nleg = 0, shown = 0, i;
     double ytop = y0 + 2.0;
     int pass, ens = is_ensemble(pa);
     char buf[512];
+    const int gaps = pa->ngaps > 0 && has_text(pa->gap_label);
 
     for (i = 0; i < pa->nseries; i++)
-        if (has_text(pa->series[i].label))
+        if (has_text(pa->series[i].label) &&
+            (!pi->cbar || pa->series[i].highlight))
             nleg++;
-    if (nleg == 0)
+    if (nleg == 0 && !gaps && !pi->cbar)
         return;
     emit(fp, "<g class=\"legend\">\n");
-    for (pass = 0; pass < 2; pass++)
+    for (pass = 0; pass < (pi->cbar ? 1 : 2); pass++)
         for (i = 0; i < pa->nseries; i++) {
             const ko_plot_series *s = &pa->series[i];
             size_t maxch, len1;
@@ -1014,26 +1165,95 @@ static void draw_legend(FILE *fp, const ko_plot_panel *pa, double x, double y0,
             len1 = legend_split(buf, maxch, &rest);
             h = LEG_ROW + (rest ? LEG_LINE : 0.0);
             /* room for this entry and, if more follow, the "+ N" row */
-            if (ytop + h + (nleg - shown > 1 ? LEG_ROW : 0.0) > y0 + PLOT_H) {
+            if (ytop + h + (nleg - shown > 1 ? LEG_ROW : 0.0) +
+                    (gaps ? LEG_ROW : 0.0) >
+                y0 + PLOT_H) {
                 char more[48], attrs[64];
                 snprintf(more, sizeof more, "+ %zu more", nleg - shown);
                 snprintf(attrs, sizeof attrs,
                          "font-style=\"italic\" fill=\"%s\"", COL_NODATA);
                 text_el(fp, x + LEG_SAMPLE + 8.0, ytop + 12.0, FS_LEGEND,
                         "start", attrs, more, 0.0, 0);
-                fputs("</g>\n", fp);
-                return;
+                ytop += LEG_ROW;
+                pass = 2;
+                break;
             }
-            legend_row(fp, s, i, x, ytop + 12.0, buf, len1, rest, maxch, ens);
+            legend_row(fp, pi, s, i, x, ytop + 12.0, buf, len1, rest, maxch,
+                       ens);
             ytop += h;
             shown++;
         }
+    if (gaps) {
+        double ym = ytop + 12.0 - 0.35 * FS_LEGEND;
+        emit(fp,
+             "<rect x=\"%n\" y=\"%n\" width=\"%n\" height=\"%n\" "
+             "fill=\"%s\" fill-opacity=\"0.13\"/>\n",
+             x + 1.0, ym - 7.0, LEG_SAMPLE - 2.0, 14.0, COL_GAP);
+        gap_cross(fp, x + 0.5 * LEG_SAMPLE, ym, 4.0);
+        text_el(fp, x + LEG_SAMPLE + 8.0, ytop + 12.0, FS_LEGEND, "start",
+                "fill=\"" COL_TEXT "\"", pa->gap_label, textw, 0);
+        ytop += LEG_ROW;
+    }
+    if (pi->cbar) {
+        /* the label (up to two lines), then the bar down to the foot */
+        const char *rest;
+        size_t maxch = legend_maxch(textw + LEG_SAMPLE, 0);
+        size_t len1 = legend_split(pa->cbar_label, maxch, &rest);
+        emit(fp, "<text class=\"cbar-label\" x=\"%n\" y=\"%n\" "
+                 "font-size=\"%n\" fill=\"%s\">",
+             x, ytop + 14.0, FS_LEGEND, COL_TEXT);
+        put_text_n(fp, pa->cbar_label, len1, 0);
+        if (rest) {
+            emit(fp, "<tspan x=\"%n\" dy=\"%n\">", x, LEG_LINE);
+            put_text(fp, rest, maxch);
+            fputs("</tspan>", fp);
+        }
+        fputs("</text>\n", fp);
+        ytop += 28.0 + (rest ? LEG_LINE : 0.0);
+        double yb = y0 + PLOT_H, len = yb - ytop;
+        if (len >= 40.0) {
+            axis a;
+            char lab[48];
+            emit(fp,
+                 "<linearGradient id=\"cbar%z\" x1=\"0\" y1=\"1\" "
+                 "x2=\"0\" y2=\"0\">",
+                 p);
+            for (int k = 0; k < 16; k++)
+                emit(fp, "<stop offset=\"%n\" stop-color=\"#%s\"/>",
+                     k / 15.0,
+                     (snprintf(lab, sizeof lab, "%02X%02X%02X",
+                               VIRIDIS[k][0], VIRIDIS[k][1], VIRIDIS[k][2]),
+                      lab));
+            fputs("</linearGradient>\n", fp);
+            emit(fp,
+                 "<rect class=\"cbar\" x=\"%n\" y=\"%n\" width=\"%n\" "
+                 "height=\"%n\" fill=\"url(#cbar%z)\" stroke=\"%s\" "
+                 "stroke-width=\"0.8\"/>\n",
+                 x + 1.0, ytop, LEG_CBAR_W, len, p, COL_FRAME);
+            axis_fit(&a, pi->clo, pi->chi, 0.0, len, 0);
+            emit(fp, "<g font-size=\"%n\" fill=\"%s\">\n", FS_TICK,
+                 COL_TICKLAB);
+            for (double k = a.k0; k <= a.k1; k += 1.0) {
+                double v = tick_value(&a, k);
+                double yy = axis_map(&a, v, yb, -len);
+                if (yy < ytop - 0.5 || yy > yb + 0.5)
+                    continue;
+                axis_label(&a, v, lab, sizeof lab);
+                emit(fp,
+                     "<path stroke=\"%s\" d=\"M%n %nh%n\"/><text x=\"%n\" "
+                     "y=\"%n\">%m</text>\n",
+                     COL_FRAME, x + 1.0 + LEG_CBAR_W, yy, TICK_LEN,
+                     x + 4.0 + LEG_CBAR_W + TICK_LEN, yy + 0.35 * FS_TICK, lab);
+            }
+            fputs("</g>\n", fp);
+        }
+    }
     fputs("</g>\n", fp);
 }
 
 static void plot_panel(FILE *fp, const ko_plot_panel *pa, const plot_info *pi,
                        size_t p, double px, double py, double ml, double mt,
-                       double legx)
+                       double legx, int any_note)
 {
     double x0 = ml, y0 = mt;
 
@@ -1050,16 +1270,26 @@ static void plot_panel(FILE *fp, const ko_plot_panel *pa, const plot_info *pi,
              "<clipPath id=\"clip%z\"><rect x=\"%n\" y=\"%n\" "
              "width=\"%n\" height=\"%n\"/></clipPath>\n",
              p, x0, y0, PLOT_W, PLOT_H);
+        draw_gaps(fp, pa, pi, x0, y0);
         draw_series(fp, pa, pi, x0, y0, p);
+        draw_gap_marks(fp, pa, pi, x0, y0);
         draw_axes(fp, &pi->ax, &pi->ay, x0, y0, PLOT_W, PLOT_H);
         if (pi->legw > 0.0)
-            draw_legend(fp, pa, legx, y0, LEG_TEXT_MAX); /* as laid out */
+            draw_legend(fp, pa, pi, p, legx, y0, LEG_TEXT_MAX); /* as laid out */
     } else {
         draw_axes(fp, NULL, NULL, x0, y0, PLOT_W, PLOT_H);
         draw_nodata(fp, x0, y0, PLOT_W, PLOT_H);
     }
     draw_labels(fp, pa->title, pa->xlabel, pa->ylabel, x0, y0, PLOT_W, PLOT_H,
-                pi->ylabw);
+                pi->ylabw, any_note);
+    if (has_text(pa->note)) {
+        char attrs[96];
+        snprintf(attrs, sizeof attrs,
+                 "class=\"note\" font-style=\"italic\" fill=\"%s\"",
+                 COL_TICKLAB);
+        text_el(fp, x0 + 0.5 * PLOT_W, y0 - 8.0, FS_LEGEND, "middle", attrs,
+                pa->note, PLOT_W + pi->legw, 0);
+    }
     fputs("</g>\n", fp);
 }
 
@@ -1071,7 +1301,7 @@ int ko_svg_plot(const char *path, const char *title,
     ko_afile *af = NULL;
     FILE *fp;
     double ylabw = 0.0, legw = 0.0, ml, mt, mr, cw, ch, th, figw, figh;
-    int any_title = 0, any_ylabel = 0, cols, rows, st;
+    int any_title = 0, any_ylabel = 0, any_note = 0, cols, rows, st;
     size_t p;
 
     if (!path || !*path || !panels || npanels == 0) {
@@ -1093,12 +1323,13 @@ int ko_svg_plot(const char *path, const char *title,
         legw = fmax(legw, info[p].legw);
         any_title |= has_text(panels[p].title);
         any_ylabel |= has_text(panels[p].ylabel);
+        any_note |= has_text(panels[p].note);
     }
     /* Same cell size for every panel, so the grid lines up. */
     cols = grid_cols(npanels, ncols);
     rows = (int)((npanels + (size_t)cols - 1) / (size_t)cols);
     ml = 12.0 + (any_ylabel ? FS_LABEL + 10.0 : 0.0) + ylabw + TICK_LEN + 3.0;
-    mt = any_title ? 34.0 : 14.0;
+    mt = (any_title ? 34.0 : 14.0) + (any_note ? 14.0 : 0.0);
     mr = legw > 0.0 ? 16.0 + legw + 10.0 : 24.0;
     cw = ml + PLOT_W + mr;
     ch = mt + PLOT_H + MARGIN_B;
@@ -1117,7 +1348,7 @@ int ko_svg_plot(const char *path, const char *title,
     for (p = 0; p < npanels; p++) {
         int r = (int)(p / (size_t)cols), c = (int)(p % (size_t)cols);
         plot_panel(fp, &panels[p], &info[p], p, FIG_PAD + c * cw, th + r * ch,
-                   ml, mt, ml + PLOT_W + 16.0);
+                   ml, mt, ml + PLOT_W + 16.0, any_note);
     }
     fputs("</svg>\n", fp);
     free(info);
@@ -1406,7 +1637,7 @@ static void heat_panel(FILE *fp, const ko_heat_panel *h, const heat_info *hi,
         draw_nodata(fp, x0, y0, HEAT_W, HEAT_H);
     }
     draw_labels(fp, h->title, h->xlabel, h->ylabel, x0, y0, HEAT_W, HEAT_H,
-                hi->ylabw);
+                hi->ylabw, 0);
     fputs("</g>\n", fp);
 }
 

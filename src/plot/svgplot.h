@@ -49,7 +49,20 @@ typedef struct ko_plot_series {
     int highlight;       /* nonzero: drawn thicker/bigger, on top of the
                             others and listed first in the legend (e.g.
                             the nominal design) */
+    const char *annotation; /* written in the plot beside the series' first
+                               finite point ("nominal design"); NULL =
+                               none */
+    double cval; /* in a panel with a colour bar (cbar_label): the value
+                    that colours this series */
+    int faint;   /* nonzero: grey, small and translucent, behind the
+                    others (context such as every feasible design) */
 } ko_plot_series;
+
+/* An interval of x where data are missing for a reason worth showing
+ * (failed frames of a sweep): lo <= hi, both finite. */
+typedef struct ko_plot_gap {
+    double lo, hi;
+} ko_plot_gap;
 
 /* One panel: axes with its own ranges, a title and a set of series. */
 typedef struct ko_plot_panel {
@@ -58,6 +71,21 @@ typedef struct ko_plot_panel {
     const char *ylabel;           /* y-axis label incl. unit, NULL = none */
     const ko_plot_series *series; /* nseries series (borrowed) */
     size_t nseries;               /* may be 0: an empty "no data" panel */
+    const char *note;  /* a line in italics under the title (what the
+                          reader must know, e.g. that a front is a
+                          projection), NULL = none */
+    const ko_plot_gap *gaps; /* ngaps intervals shaded over the plot area
+                                and each marked with a cross at its foot;
+                                the x range covers them, so a failure at
+                                the end of the range is not cropped */
+    size_t ngaps;
+    const char *gap_label;  /* legend text of the gaps, NULL = none */
+    const char *cbar_label; /* non-NULL: the series are coloured by their
+                               cval (viridis, lowest to highest) and a
+                               colour bar with this label and ticks stands
+                               in the legend, which lists only the
+                               highlighted series (drawn black): for many
+                               series of one varied parameter */
 } ko_plot_panel;
 
 /*
@@ -76,7 +104,11 @@ typedef struct ko_plot_panel {
  * first, then the others in order; labels longer than ~35 characters wrap
  * onto a second line (after ", " if possible, so "a = 1, b = 2" labels
  * stay readable) and are cut with an ellipsis beyond that; when not all
- * entries fit beside the plot, the last row says "+ N more".  Axis ranges
+ * entries fit beside the plot, the last row says "+ N more" (a panel of
+ * many series should use cbar_label instead).  Markers and lines carry
+ * data-series="LABEL", gaps class="gap" and their crosses
+ * class="gap-marker", annotations class="annotation", so that tests and
+ * scripts can read the picture back.  Axis ranges
  * cover the finite data with small margins; a constant series gets a
  * range around its value; a panel without finite data shows its frame
  * and "no data".

@@ -38,14 +38,39 @@ int ko_sweep_plot(const char *path, const char *title,
     double *x = malloc((n ? n : 1) * sizeof *x);
     double *y = malloc((n ? n : 1) * (size_t)(nser ? nser : 1) * sizeof *y);
     ko_plot_series ser[3 * MAXQ];
-    ko_plot_panel panels[3];
+    ko_plot_panel panels[3] = {{0}};
+    ko_plot_gap *gaps = malloc((n ? n : 1) * sizeof *gaps);
     size_t np = 0;
-    if (!x || !y) {
+    if (!x || !y || !gaps) {
         snprintf(err, errlen, "%s: out of memory", path);
         goto done;
     }
     for (size_t k = 0; k < n; k++)
         x[k] = frames[k].theta;
+    /* the frames without a solution, run by run: gaps marked in every
+     * panel, over the whole flexion range (not cropped to the solved
+     * frames) */
+    size_t ngaps = 0, nfailed = 0, nunreached = 0;
+    for (size_t k = 0; k < n; k++) {
+        if (frames[k].converged)
+            continue;
+        if (frames[k].reason == KO_REASON_NOT_REACHED)
+            nunreached++;
+        else
+            nfailed++;
+        if (k == 0 || frames[k - 1].converged)
+            gaps[ngaps++] = (ko_plot_gap){frames[k].theta, frames[k].theta};
+        else
+            gaps[ngaps - 1].hi = frames[k].theta;
+    }
+    char gap_label[96];
+    if (nfailed && nunreached)
+        snprintf(gap_label, sizeof gap_label,
+                 "%zu failed + %zu not reached frames", nfailed, nunreached);
+    else
+        snprintf(gap_label, sizeof gap_label, "%s frames (%zu)",
+                 nfailed ? "failed" : "not reached",
+                 nfailed ? nfailed : nunreached);
     int s = 0;
     for (int g = 0; g < 3; g++) {
         if (!counts[g])
@@ -55,14 +80,21 @@ int ko_sweep_plot(const char *path, const char *title,
         panels[np].ylabel = ylabels[g];
         panels[np].series = &ser[s];
         panels[np].nseries = (size_t)counts[g];
+        panels[np].gaps = gaps;
+        panels[np].ngaps = ngaps;
+        panels[np].gap_label = ngaps ? gap_label : NULL;
         for (int q = 0; q < counts[g]; q++, s++) {
             int col = ko_frames_column(cls, groups[g][q]);
             double *yy = y + (size_t)s * n;
             for (size_t k = 0; k < n; k++)
                 yy[k] = frames[k].converged ? ko_frames_value(&frames[k], col)
                                             : (double)NAN;
-            ser[s] = (ko_plot_series){groups[g][q], x, yy, n, KO_PLOT_LINE,
-                                      q == 0};
+            ser[s] = (ko_plot_series){.label = groups[g][q],
+                                      .x = x,
+                                      .y = yy,
+                                      .n = n,
+                                      .style = KO_PLOT_LINE,
+                                      .highlight = q == 0};
         }
         np++;
     }
@@ -76,5 +108,6 @@ int ko_sweep_plot(const char *path, const char *title,
 done:
     free(x);
     free(y);
+    free(gaps);
     return st;
 }

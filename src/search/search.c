@@ -30,7 +30,6 @@
 #include "io/csv.h"
 #include "io/json.h"
 #include "io/frames.h"
-#include "plot/svgplot.h"
 #include "io/clock.h"
 #include "search/store.h"
 
@@ -677,26 +676,6 @@ static int write_run_json(run *r, const char *status, double seconds, double hv)
 
 /* "NAME (unit, maximise)": the objective's quantity's unit, per N when
  * divided by the quadriceps force. */
-static void axis_label(const run *r, int i, char *buf, size_t len)
-{
-    const ko_objective *o = &r->d->obj[i];
-    const ko_model_class *c = r->p->cls;
-    const char *u = "";
-    if (o->column == -2)
-        u = "deg";
-    else if (o->column >= 0 && o->column < KO_MAX_X)
-        u = c->x_units ? c->x_units[o->column] : "";
-    else if (o->column >= KO_MAX_X && c->out_units)
-        u = c->out_units[o->column - KO_MAX_X];
-    char unit[48];
-    if (o->per_fq)
-        snprintf(unit, sizeof unit, "%s%sper N", u, *u ? " " : "");
-    else
-        snprintf(unit, sizeof unit, "%s", *u ? u : "-");
-    snprintf(buf, len, "%s (%s, %s)", o->name, unit,
-             o->maximize ? "maximise" : "minimise");
-}
-
 /* The files and folders a search writes into its directory: what makes a
  * directory "hold a run" (a new run refuses it without --resume or
  * --force) and what --force removes.  Other files (a README) are kept. */
@@ -783,11 +762,9 @@ static int write_front(run *r, ko_design_ws *ws)
         ko_csv_field_str(&c, d->cons_names[j]);
     ko_csv_field_str(&c, "curves");
     ko_csv_row_end(&c);
-    double *fx = malloc((n + 1) * sizeof *fx),
-           *fy = malloc((n + 1) * sizeof *fy);
-    if (!fx || !fy) {
-        free(fx);
-        free(fy);
+    const size_t no = (size_t)d->nobj;
+    double *fo = malloc((n + 1) * no * sizeof *fo);
+    if (!fo) {
         ko_afile_abort(af);
         return KO_ERR_NOMEM;
     }
@@ -796,8 +773,7 @@ static int write_front(run *r, ko_design_ws *ws)
         snprintf(sub, sizeof sub, "%s/curves", r->dir);
         if ((st = ko_mkdir_p(sub, r->err, r->errlen)) != KO_OK) {
             ko_afile_abort(af);
-            free(fx);
-            free(fy);
+            free(fo);
             return st;
         }
     }
@@ -813,8 +789,7 @@ static int write_front(run *r, ko_design_ws *ws)
         st = ko_design_evaluate(r->p, v, ws, &e);
         if (st != KO_OK)
             break;
-        fx[k] = e.obj[0];
-        fy[k] = d->nobj > 1 ? e.obj[1] : 0.0;
+        memcpy(fo + k * no, e.obj, no * sizeof *fo);
         snprintf(cname, sizeof cname, "curves/design_%06llu.csv",
                  (unsigned long long)id);
         ko_csv_row_begin(&c);
@@ -846,8 +821,7 @@ static int write_front(run *r, ko_design_ws *ws)
     }
     if (st != KO_OK || c.status != KO_OK) {
         ko_afile_abort(af);
-        free(fx);
-        free(fy);
+        free(fo);
         return st != KO_OK ? st : c.status;
     }
     st = ko_afile_commit(af, r->err, r->errlen);
@@ -857,37 +831,21 @@ static int write_front(run *r, ko_design_ws *ws)
     if (st == KO_OK)
         prune_curves(r);
 
-    /* front.svg: the first two objectives; the front, a sample of the
-     * feasible designs (run.sample), the nominal design */
-    if (st == KO_OK && d->nobj >= 2) {
-        size_t ns = r->sample ? r->nsample : 0;
-        double *sx = malloc((ns + 1) * sizeof *sx),
-               *sy = malloc((ns + 1) * sizeof *sy);
-        for (size_t k = 0; sx && sy && k < ns; k++) {
-            sx[k] = r->sample[2 * k];
-            sy[k] = r->sample[2 * k + 1];
-        }
-        double nx = r->nominal.obj[0], ny = r->nominal.obj[1];
-        ko_plot_series ser[3] = {
-            {"feasible designs (sample)", sx, sy, sx && sy ? ns : 0,
-             KO_PLOT_MARKERS, 0},
-            {"Pareto front", fx, fy, n, KO_PLOT_LINE_MARKERS, 0},
-            {"nominal design", &nx, &ny, 1, KO_PLOT_MARKERS, 1}};
-        char xl[160], yl[160], title[160];
-        axis_label(r, 0, xl, sizeof xl);
-        axis_label(r, 1, yl, sizeof yl);
-        snprintf(title, sizeof title,
-                 "%s: %zu Pareto designs of %llu "
-                 "evaluated",
-                 r->p->name, n, (unsigned long long)r->done);
-        ko_plot_panel panel = {"Pareto front", xl, yl, ser, 3};
-        st = ko_svg_plot(dpath(r, "front.svg"), title, &panel, 1, 1, r->err,
-                         r->errlen);
-        free(sx);
-        free(sy);
+    /* front.svg (drawn by the caller's plot/, see ko_search_front): the
+     * front, a sample of the feasible designs (run.sample), the nominal
+     * design */
+    if (st == KO_OK && d->nobj >= 2 && r->o->plot_front) {
+        ko_search_front fv = {r->p,
+                              n,
+                              fo,
+                              r->sample ? r->nsample : 0,
+                              r->sample,
+                              r->nominal.obj,
+                              r->done};
+        st = r->o->plot_front(r->o->plot_ctx, dpath(r, "front.svg"), &fv,
+                              r->err, r->errlen);
     }
-    free(fx);
-    free(fy);
+    free(fo);
     return st;
 }
 
