@@ -101,7 +101,9 @@ static void a_three_objective_front_is_points_with_a_note(void **state)
     const svg_el *note = svg_text(&d, "note", "projection");
     assert_non_null(note);
     if (note)
-        assert_non_null(strstr(note->text, "3-objective"));
+        assert_non_null(strstr(note->text, "3 objectives"));
+    if (note)
+        assert_non_null(strstr(note->text, "better in alpha_max"));
     assert_non_null(svg_text(&d, "annotation", "nominal design"));
     svg_free(&d);
     free(pareto);

@@ -99,10 +99,15 @@ int ko_front_plot(void *ctx, const char *path, const ko_search_front *f,
     axis_label(f->p, 1, yl, sizeof yl);
     snprintf(title, sizeof title, "%s: %zu Pareto designs of %llu evaluated",
              name, n, (unsigned long long)f->evaluated);
+    /* what the projection hides: the objectives not on the axes */
+    char hidden[200] = "";
+    for (size_t j = 2, len = 0; j < no && len < sizeof hidden; j++)
+        len += (size_t)snprintf(hidden + len, sizeof hidden - len, "%s%s",
+                                j > 2 ? ", " : "", d->obj[j].name);
     snprintf(note, sizeof note,
-             "a projection of the %zu-objective front onto %s and %s: a "
-             "design that looks dominated here is better in another",
-             no, d->obj[0].name, d->obj[1].name);
+             "projection of %zu objectives: a design dominated here may "
+             "be better in %s",
+             no, hidden);
     ko_plot_panel panel = {.title = projected ? "Pareto front (projection)"
                                               : "Pareto front",
                            .xlabel = xl,

@@ -1287,8 +1287,8 @@ static void plot_panel(FILE *fp, const ko_plot_panel *pa, const plot_info *pi,
         snprintf(attrs, sizeof attrs,
                  "class=\"note\" font-style=\"italic\" fill=\"%s\"",
                  COL_TICKLAB);
-        text_el(fp, x0 + 0.5 * PLOT_W, y0 - 8.0, FS_LEGEND, "middle", attrs,
-                pa->note, PLOT_W + pi->legw, 0);
+        text_el(fp, x0, y0 - 8.0, FS_LEGEND, "start", attrs, pa->note,
+                PLOT_W + pi->legw, 0);
     }
     fputs("</g>\n", fp);
 }
