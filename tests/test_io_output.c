@@ -35,6 +35,11 @@
 #include "io/atomic.h"
 #include "io/csv.h"
 #include "plot/svgplot.h"
+
+/* The plot structs grew fields at their end (annotation, cval, faint;
+ * note, gaps, cbar_label); these tests fill the first ones positionally
+ * and leave the new ones zero, which is what they mean. */
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
 #include "kneeopt/status.h"
 
 /* ------------------------------------------------------------ helpers */
