@@ -975,6 +975,79 @@ static void svg_plot_is_deterministic(void **state)
     free(b);
 }
 
+static size_t count_of(const char *s, const char *what)
+{
+    size_t n = 0;
+    for (const char *p = s; (p = strstr(p, what)) != NULL; p += strlen(what))
+        n++;
+    return n;
+}
+
+static void svg_plot_gaps_widen_the_axis_and_are_marked(void **state)
+{
+    scratch *s = *state;
+    /* data up to x = 5, then missing up to 10 (failed frames): the axis
+     * must reach 10, the gap be shaded once and crossed once */
+    const double x[] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+    const double y[] = {1, 2, 3, 4, 5, 6, NAN, NAN, NAN, NAN, NAN};
+    const ko_plot_gap gap = {6, 10};
+    ko_plot_series ser = {.label = "Fr", .x = x, .y = y, .n = 11};
+    ko_plot_panel pan = {.title = "t", .xlabel = "theta (deg)",
+                         .ylabel = "Fr (N)", .series = &ser, .nseries = 1,
+                         .gaps = &gap, .ngaps = 1,
+                         .gap_label = "failed frames (5)"};
+    assert_int_equal(ko_svg_plot(in_dir(s, "gap.svg"), NULL, &pan, 1, 1, NULL,
+                                 0),
+                     KO_OK);
+    char *svg = slurp(in_dir(s, "gap.svg"), NULL);
+    assert_svg_ok(svg);
+    assert_int_equal(count_of(svg, "class=\"gap\""), 1);
+    assert_int_equal(count_of(svg, "class=\"gap-marker\""), 2); /* + legend */
+    assert_non_null(strstr(svg, ">10</text>"));
+    assert_non_null(strstr(svg, ">failed frames (5)</text>"));
+    free(svg);
+    /* without gaps the same data end the axis near 5 */
+    pan.gaps = NULL;
+    pan.ngaps = 0;
+    assert_int_equal(ko_svg_plot(in_dir(s, "nogap.svg"), NULL, &pan, 1, 1,
+                                 NULL, 0),
+                     KO_OK);
+    svg = slurp(in_dir(s, "nogap.svg"), NULL);
+    assert_null(strstr(svg, ">10</text>"));
+    assert_null(strstr(svg, "gap"));
+    free(svg);
+}
+
+static void svg_plot_colour_bar_spans_viridis_over_the_values(void **state)
+{
+    scratch *s = *state;
+    const double x[] = {0, 1}, y0[] = {0, 1}, y1[] = {1, 2}, y2[] = {2, 3};
+    ko_plot_series ser[4] = {
+        {.label = "a", .x = x, .y = y0, .n = 2, .cval = 0.5},
+        {.label = "b", .x = x, .y = y1, .n = 2, .cval = 1.0},
+        {.label = "c", .x = x, .y = y2, .n = 2, .cval = 1.5},
+        {.label = "nominal", .x = x, .y = y1, .n = 2, .cval = 99,
+         .highlight = 1}};
+    ko_plot_panel pan = {.xlabel = "x (cm)", .ylabel = "y (N)", .series = ser,
+                         .nseries = 4, .cbar_label = "hinge.x (cm)"};
+    assert_int_equal(ko_svg_plot(in_dir(s, "cb.svg"), NULL, &pan, 1, 1, NULL,
+                                 0),
+                     KO_OK);
+    char *svg = slurp(in_dir(s, "cb.svg"), NULL);
+    assert_svg_ok(svg);
+    /* the lowest value takes viridis's first colour (68, 1, 84), the
+     * highest its last (253, 231, 37): van der Walt & Smith's table; the
+     * highlighted series is black and left out of the scale (its 99) */
+    assert_int_equal(count_of(svg, "stroke=\"#440154\""), 1);
+    assert_int_equal(count_of(svg, "stroke=\"#FDE725\""), 1);
+    assert_non_null(strstr(svg, "class=\"cbar\""));
+    assert_non_null(strstr(svg, ">hinge.x (cm)</text>"));
+    assert_non_null(strstr(svg, ">nominal</text>")); /* listed */
+    assert_null(strstr(svg, ">a</text>"));           /* the bar stands in */
+    assert_null(strstr(svg, ">99</text>"));
+    free(svg);
+}
+
 static void svg_plot_rejects_null_arrays_and_writes_nothing(void **state)
 {
     scratch *s = *state;
@@ -1204,6 +1277,8 @@ int main(void)
         T(svg_plot_many_series_become_a_band_with_compact_legend),
         T(svg_plot_long_legend_label_wraps_between_parts),
         T(svg_plot_is_deterministic),
+        T(svg_plot_gaps_widen_the_axis_and_are_marked),
+        T(svg_plot_colour_bar_spans_viridis_over_the_values),
         T(svg_plot_rejects_null_arrays_and_writes_nothing),
         T(svg_plot_into_missing_directory_names_path),
         T(svg_heatmap_writes_one_cell_per_value),
