@@ -63,6 +63,8 @@ pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
 # Ipopt (EPL; through pkg-config).
 find_package(NLopt REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+# Knee-simulator trials in MATLAB .mat files (libmatio, BSD-2-Clause).
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
 # Warnings are set per target, never globally (house style).
 set(KNEEOPT_WARNINGS -Wall -Wextra -Wshadow -Wstrict-prototypes
@@ -86,7 +88,7 @@ target_include_directories(kneeopt
 target_compile_options(kneeopt PRIVATE ${KNEEOPT_WARNINGS} -ffp-contract=off)
 target_compile_definitions(kneeopt PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(kneeopt PUBLIC OpenMP::OpenMP_C Threads::Threads PkgConfig::YAML m
-                      PRIVATE NLopt::nlopt PkgConfig::IPOPT ZLIB::ZLIB)
+                      PRIVATE NLopt::nlopt PkgConfig::IPOPT ZLIB::ZLIB PkgConfig::MATIO)
 
 # ---------------------------------------------------------------- CLI
 # The CLI is a library of its own (ko_cli_main) so that tests can run
@@ -103,6 +105,13 @@ add_executable(kneeopt_exe src/cli/main.c)
 set_target_properties(kneeopt_exe PROPERTIES OUTPUT_NAME kneeopt)
 target_compile_options(kneeopt_exe PRIVATE ${KNEEOPT_WARNINGS})
 target_link_libraries(kneeopt_exe PRIVATE kneeopt_cli)
+
+# The generator of the synthetic simulator trials (tools/make_trials.c;
+# docs/simulate.md): run by hand, not by the tests.
+add_executable(kneeopt_make_trials tools/make_trials.c)
+target_compile_options(kneeopt_make_trials PRIVATE ${KNEEOPT_WARNINGS} -ffp-contract=off)
+target_compile_definitions(kneeopt_make_trials PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(kneeopt_make_trials PRIVATE kneeopt::kneeopt PkgConfig::MATIO)
 
 # ---------------------------------------------------------------- install
 install(TARGETS kneeopt EXPORT kneeoptTargets
@@ -121,6 +130,7 @@ file(WRITE ${PROJECT_BINARY_DIR}/kneeoptConfig.cmake.in
   "pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)\n"
   "find_dependency(NLopt)\npkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)\n"
   "find_dependency(Threads)\nfind_dependency(ZLIB)\n"
+  "pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)\n"
   "include(\"\${CMAKE_CURRENT_LIST_DIR}/kneeoptTargets.cmake\")\n")
 configure_package_config_file(${PROJECT_BINARY_DIR}/kneeoptConfig.cmake.in
   ${PROJECT_BINARY_DIR}/kneeoptConfig.cmake

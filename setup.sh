@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 
 PACKAGES="gcc make cmake pkg-config libyaml-dev libcmocka-dev libcminpack-dev
-  libnlopt-dev coinor-libipopt-dev zlib1g-dev libexpat1-dev"
+  libnlopt-dev coinor-libipopt-dev zlib1g-dev libexpat1-dev libmatio-dev"
 if [ "${1:-}" = "--sanitizers" ]; then
   PACKAGES="$PACKAGES clang libomp-dev libclang-rt-dev"
   shift

@@ -67,6 +67,8 @@ typedef struct ko_problem {
     ko_solver_opts solver;    /* resolved solver options */
     ko_study_def study;
     struct ko_design_def *design; /* the `design:` section, or NULL */
+    struct ko_sim_def *sim;       /* the `simulate:` section (trials read
+                                     and processed), or NULL */
     unsigned long long hash;      /* ko_problem_fingerprint, for run
                                      records and --resume */
 } ko_problem;

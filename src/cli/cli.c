@@ -27,6 +27,8 @@ static const char usage_main[] =
     "  evaluate DESIGN    one design of a design problem: objectives,\n"
     "                     constraint margins, feasibility\n"
     "  optimize DESIGN    search a design problem's space; Pareto front\n"
+    "  simulate PROBLEM   the model driven by knee-simulator trials: predicted\n"
+    "                     vs measured Fr, alpha, ma_pl and their RMSE\n"
     "  help [TOPIC]       this text, a command's help, or a topic:\n"
     "                       problem  every key of a problem file\n"
     "                       reasons  the reasons a frame can fail\n"
@@ -225,6 +227,43 @@ static const char usage_optimize[] =
     "                     terminal (a line every 10 s)\n"
     "  -q, --quiet        no progress and no summary\n"
     "  -h, --help         this help\n";
+
+static const char usage_simulate[] =
+    "Usage: kneeopt simulate PROBLEM -o DIR [--set KEY=VALUE]... [--threads N]\n"
+    "                        [--no-plot] [--quiet]\n"
+    "\n"
+    "Drives the problem's model with the knee-simulator trials of its\n"
+    "`simulate:` section (thesis sec. 3.3): every channel low-pass filtered\n"
+    "without phase lag, the frames up to the first past simulate.stop_angle,\n"
+    "every simulate.stride-th, Fq times simulate.calibration; each frame\n"
+    "solved with its measured Fq, warm-started from the one before.  Prints\n"
+    "the RMSE of predicted against measured Fr, alpha and ma_pl, mean and SD\n"
+    "over the trials (the layout of the thesis's Table 5), and writes into\n"
+    "DIR:\n"
+    "  TRIAL.csv     a row per kept frame: sample, time, theta, Fq, measured,\n"
+    "                predicted and error of Fr, alpha, ma_pl, Fpl, converged,\n"
+    "                reason (failed frames are flagged and left out of the\n"
+    "                RMSE)\n"
+    "  TRIAL.svg     predicted and measured Fr, alpha, ma_pl against flexion\n"
+    "  rmse.csv      a row per trial: frames, failed, the three RMSEs\n"
+    "  summary.csv   a row per quantity: unit, RMSE mean and SD over trials\n"
+    "  summary.json  the same, and the trials\n"
+    "TRIAL is the trial file's base name.  Results are identical for any\n"
+    "thread count.  DIR must be empty or an earlier simulation's; one run\n"
+    "at a time per DIR.  See docs/simulate.md.\n"
+    "\n"
+    "Options:\n"
+    "  -o, --output DIR   output directory (created if missing); required\n"
+    "  --set KEY=VALUE    override a scalar of the problem file (repeatable)\n"
+    "  -j, --threads N    worker threads, one trial each (default:\n"
+    "                     OMP_NUM_THREADS, else all cores)\n"
+    "  --no-plot          do not write the SVG plots\n"
+    "  -q, --quiet        no summary line on standard error\n"
+    "  -h, --help         this help\n"
+    "\n"
+    "Exit status: 0; 1 if any frame failed (all files still written); 2 a\n"
+    "usage error or a bad problem or trial file (named with its line or\n"
+    "variable).\n";
 
 static const char usage_study[] =
     "Usage: kneeopt study PROBLEM -o DIR [--set KEY=VALUE]... [--threads N]\n"
@@ -444,7 +483,8 @@ static int help(const char *topic, FILE *out, FILE *err)
         fputs(usage_main, out);
     } else if (strcmp(topic, "sweep") == 0 || strcmp(topic, "study") == 0 ||
                strcmp(topic, "evaluate") == 0 ||
-               strcmp(topic, "optimize") == 0) {
+               strcmp(topic, "optimize") == 0 ||
+               strcmp(topic, "simulate") == 0) {
         fputs(ko_cli_usage(topic), out);
     } else if (strcmp(topic, "problem") == 0) {
         ko_problem_reference(out);
@@ -453,7 +493,8 @@ static int help(const char *topic, FILE *out, FILE *err)
     } else {
         return ko_cli_usage_error(err, NULL,
                                   "no help topic '%s' (try: sweep, study, "
-                                  "evaluate, optimize, problem, reasons)",
+                                  "evaluate, optimize, simulate, problem, "
+                                  "reasons)",
                                   topic);
     }
     return KO_EXIT_OK;
@@ -469,6 +510,8 @@ const char *ko_cli_usage(const char *cmd)
         return usage_evaluate;
     if (strcmp(cmd, "optimize") == 0)
         return usage_optimize;
+    if (strcmp(cmd, "simulate") == 0)
+        return usage_simulate;
     return usage_main;
 }
 
@@ -510,5 +553,7 @@ static int dispatch(int argc, char *const *argv, FILE *out, FILE *err)
         return ko_cmd_evaluate(argc - 1, argv + 1, out, err);
     if (strcmp(cmd, "optimize") == 0)
         return ko_cmd_optimize(argc - 1, argv + 1, out, err);
+    if (strcmp(cmd, "simulate") == 0)
+        return ko_cmd_simulate(argc - 1, argv + 1, out, err);
     return ko_cli_usage_error(err, NULL, "unknown command '%s'", cmd);
 }

@@ -68,4 +68,8 @@ int ko_ld_design(loader *L, ko_problem *p);
 int ko_ld_load(loader *L, ko_problem *p);
 int ko_ld_load_check(loader *L, ko_problem *p);
 
+/* The simulate section (io/sim_load.c): reads and processes the trials;
+ * p->sim stays NULL without a `simulate:` key. */
+int ko_ld_simulate(loader *L, ko_problem *p);
+
 #endif

@@ -947,8 +947,8 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
         ko_solver_opts_resolve(&o, &p->solver);
     }
 
-    if ((st = read_study(&L, p)) || (st = ko_ld_design(&L, p)) ||
-        (st = ko_ld_load_check(&L, p)))
+    if ((st = read_study(&L, p)) || (st = ko_ld_simulate(&L, p)) ||
+        (st = ko_ld_design(&L, p)) || (st = ko_ld_load_check(&L, p)))
         goto fail;
 
     /* Anything not consumed is a key this program does not know. */

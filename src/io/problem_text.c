@@ -11,6 +11,7 @@
  */
 #include "kneeopt/problem.h"
 #include "kneeopt/design.h"
+#include "kneeopt/simulate.h"
 #include "kneeopt/status.h"
 #include "io/csv.h"
 
@@ -46,6 +47,33 @@ static void list(FILE *f, const double *v, size_t n)
         num(f, v[i]);
     }
     fputc(']', f);
+}
+
+/* The simulate section: its processing, and each trial's kept frames
+ * (what the comparison uses), not the file names. */
+static void sim_text(FILE *f, const ko_sim_def *s)
+{
+    const ko_sim_opts *o = &s->opts;
+    fputs("simulate.sampling_rate: ", f);
+    num(f, o->fs);
+    fputs("\nsimulate.filter: {cutoff: ", f);
+    num(f, o->cutoff);
+    fprintf(f, ", order: %d, padding: %d}\nsimulate.calibration: ", o->order,
+            o->padlen < 0 ? 3 * (o->order + 1) : o->padlen);
+    num(f, o->calibration);
+    fputs("\nsimulate.stop_angle: ", f);
+    num(f, o->stop_angle);
+    fprintf(f, "\nsimulate.stride: %d\n", o->stride);
+    for (size_t i = 0; i < s->ntrials; i++) {
+        const ko_trial *t = &s->trials[i];
+        fprintf(f, "simulate.trials[%zu]: {name: %s, frames: %zu", i, t->name,
+                t->n);
+        for (int c = 0; c < KO_NCH; c++) {
+            fprintf(f, ", %s: ", ko_channel_name(c));
+            list(f, t->ch[c], t->n);
+        }
+        fputs("}\n", f);
+    }
 }
 
 static void design_text(FILE *f, const ko_design_def *d)
@@ -193,6 +221,8 @@ int ko_problem_write_canonical(FILE *f, const ko_problem *p)
         list(f, p->study.angles, p->study.nangles);
         fputc('\n', f);
     }
+    if (p->sim)
+        sim_text(f, p->sim);
     if (p->design)
         design_text(f, p->design);
     return ferror(f) ? KO_ERR_IO : KO_OK;

@@ -4,6 +4,7 @@
  * tables say which keys exist, for the loader's "did you mean" hints. */
 #include "kneeopt/problem.h"
 #include "kneeopt/design.h"
+#include "kneeopt/simulate.h"
 #include "io/loader.h"
 
 #include <math.h>
@@ -123,6 +124,41 @@ static const key_row study_rows[] = {
      "gives Fr, ma_eff and ma_eff_thesis; a two-key study also draws "
      "heat maps of ma_eff over its grid at these angles (each axis's "
      "values must then be in increasing or decreasing order)"},
+};
+
+static const key_row sim_rows[] = {
+    {"simulate.trials", "", "yes",
+     "a list of 1 to 64 trial files (paths relative to the problem file): "
+     "MATLAB `.mat` (one vector per channel) or `.csv` (a header naming "
+     "each column and its unit, `NAME (UNIT)`; `#` comment lines); each "
+     "trial is named by its file's base name"},
+    {"simulate.sampling_rate", "Hz", "no",
+     "sampling rate of the trials (default 100); a time column, when "
+     "present, must step by 1/rate"},
+    {"simulate.filter.cutoff", "Hz", "no",
+     "cut-off of the zero-phase Butterworth low-pass run forward and "
+     "backward on every channel (default 5; -6 dB there, as the two "
+     "passes square the gain; 0: no filter)"},
+    {"simulate.filter.order", "", "no",
+     "the Butterworth filter's order, 1 to 10 (default 4)"},
+    {"simulate.filter.padding", "", "no",
+     "samples reflected oddly about each end before filtering (default "
+     "3 * (order + 1), as scipy's filtfilt)"},
+    {"simulate.calibration", "", "no",
+     "factor applied to the measured quadriceps force (default 0.865779, "
+     "the thesis's)"},
+    {"simulate.stop_angle", "deg", "no",
+     "frames are kept up to the first whose flexion exceeds it (default 90)"},
+    {"simulate.stride", "", "no",
+     "every stride-th of those frames is solved, from the first (default 5)"},
+    {"simulate.variables.NAME", "", "no",
+     "the .mat variable or CSV column of channel NAME: `theta` "
+     "(theta_vec), `alpha` (alpha_vec), `Fq` (Fq_vec), `Fr` (PF_vec), "
+     "`ma_pl` (PTMA_vec), `time` (time; optional unless named)"},
+    {"simulate.units.NAME", "", "no",
+     "the unit of channel NAME in .mat files (CSV headers give their "
+     "own): angles deg or rad (default deg), forces N, kN, mN or lbf "
+     "(N), ma_pl mm, cm, m or in (mm), time s or ms (s)"},
 };
 
 static const key_row design_rows[] = {
@@ -267,6 +303,18 @@ void ko_problem_reference(FILE *out)
                  "| key | unit | required | meaning |\n"
                  "|---|---|---|---|\n");
     rows(out, study_rows, NROWS(study_rows));
+    fprintf(out, "\n"
+                 "## Simulator keys (`kneeopt simulate`)\n"
+                 "\n"
+                 "Trials measured on a knee simulator, each frame solved "
+                 "with its\n"
+                 "measured quadriceps force (docs/simulate.md).  Needs a "
+                 "model with\n"
+                 "`Fr`, `alpha` and `ma_pl` (`hinged`).\n"
+                 "\n"
+                 "| key | unit | required | meaning |\n"
+                 "|---|---|---|---|\n");
+    rows(out, sim_rows, NROWS(sim_rows));
 
     fprintf(
         out,
@@ -361,22 +409,29 @@ typedef int (*key_fn)(const char *key, void *ctx);
 static int each_key(const ko_problem *p, const ko_model_class *cls, key_fn fn,
                     void *ctx)
 {
-    const key_row *t[4] = {common_rows, load_rows, study_rows, design_rows};
-    size_t n[4] = {NROWS(common_rows), NROWS(load_rows), NROWS(study_rows),
+    const key_row *t[5] = {common_rows, load_rows, study_rows, sim_rows,
+                           design_rows};
+    size_t n[5] = {NROWS(common_rows), NROWS(load_rows), NROWS(study_rows),
+                   NROWS(sim_rows),
                    NROWS(design_rows)};
     char k[KO_KEY_MAX * 2];
     int r;
-    for (int s = 0; s < 4; s++)
+    for (int s = 0; s < 5; s++)
         for (size_t i = 0; i < n[s]; i++) {
             const char *key = t[s][i].key;
             size_t kl = strlen(key);
             if (kl > 5 && !strcmp(key + kl - 5, ".NAME")) {
                 int solver = !strncmp(key, "solver.", 7);
+                int sim = !strncmp(key, "simulate.", 9);
                 const ko_design_def *d = p ? p->design : NULL;
-                int m = solver ? (cls ? cls->nx : 0) : (d ? d->nobj : 0);
+                int m = sim      ? KO_NCH + 1
+                        : solver ? (cls ? cls->nx : 0)
+                                 : (d ? d->nobj : 0);
                 for (int j = 0; j < m; j++) {
                     snprintf(k, sizeof k, "%.*s.%s", (int)(kl - 5), key,
-                             solver ? cls->x_names[j] : d->obj[j].name);
+                             sim ? (j == KO_NCH ? "time" : ko_channel_name(j))
+                             : solver ? cls->x_names[j]
+                                      : d->obj[j].name);
                     if ((r = fn(k, ctx)))
                         return r;
                 }

@@ -6,6 +6,7 @@
  */
 #include "kneeopt/problem.h"
 #include "kneeopt/design.h"
+#include "kneeopt/simulate.h"
 #include "kneeopt/status.h"
 
 #include <math.h>
@@ -110,6 +111,7 @@ void ko_problem_destroy(ko_problem *p)
     }
     free(p->design);
     ko_fq_table_clear(&p->load.table);
+    ko_sim_def_destroy(p->sim);
     free(p->theta);
     free(p->params);
     free(p->path);
