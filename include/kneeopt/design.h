@@ -68,7 +68,24 @@ typedef struct ko_objective {
     size_t frame; /* KO_AGG_AT: its frame index */
     int maximize; /* 1: maximise, 0: minimise */
     int per_fq;   /* 1: divide by the quadriceps force */
+    int sim;      /* 0: a frame quantity (column); 1 + q: the RMSE of
+                     compared quantity q (0 Fr, 1 alpha, 2 ma_pl) against
+                     the problem's simulator trials, mean over trials
+                     (rmse_Fr, rmse_alpha, rmse_ma_pl); KO_SIM_NQ + 1:
+                     rmse_total, the sum of the three means divided by
+                     KO_RMSE_SCALE_* (column -1) */
 } ko_objective;
+
+/* The scales of rmse_total: RMSE_Fr / 10 N + RMSE_alpha / 1 deg +
+ * RMSE_ma_pl / 0.1 cm, each a mean over the trials: one unit is about
+ * the thesis's own RMSE (Table 5: 10.78 N, 1.88 deg, 0.049 cm). */
+#define KO_RMSE_SCALE_FR 10.0
+#define KO_RMSE_SCALE_ALPHA 1.0
+#define KO_RMSE_SCALE_MAPL 0.1
+
+/* 1 if any objective of d is an RMSE against simulator trials: such a
+ * problem has no exact gradient (ko_design_gradient refuses it). */
+int ko_design_uses_trials(const struct ko_design_def *d);
 
 /* Why a design is infeasible.  X(name, token, message) */
 #define KO_DREASON_LIST(X)                                                     \

@@ -5,6 +5,7 @@
  * problem; a workspace per thread holds everything that changes.
  */
 #include "kneeopt/design.h"
+#include "kneeopt/simulate.h"
 #include "kneeopt/spline.h"
 #include "kneeopt/status.h"
 #include "solve/fold.h"
@@ -50,6 +51,8 @@ const char *ko_assembly_token(int a)
 }
 
 struct ko_design_ws {
+    ko_frame *sframes; /* the longest simulator trial's frames (rmse
+                          objectives), or NULL */
     void *params;     /* the candidate's parameters */
     ko_frame *frames; /* nframes */
     ko_frame *rframes; /* under a load mode other than constant: the
@@ -83,6 +86,16 @@ int ko_design_ws_create(const ko_problem *p, ko_design_ws **out)
     w->nframes = p->nframes;
     if (p->load.mode != KO_LOAD_CONSTANT)
         w->rframes = malloc(p->nframes * sizeof *w->rframes);
+    if (p->design && ko_design_uses_trials(p->design) && p->sim) {
+        size_t most = 1;
+        for (size_t i = 0; i < p->sim->ntrials; i++)
+            if (p->sim->trials[i].n > most)
+                most = p->sim->trials[i].n;
+        if (!(w->sframes = malloc(most * sizeof *w->sframes))) {
+            ko_design_ws_destroy(w);
+            return KO_ERR_NOMEM;
+        }
+    }
     if (!w->params || !w->frames ||
         (p->load.mode != KO_LOAD_CONSTANT && !w->rframes)) {
         ko_design_ws_destroy(w);
@@ -99,12 +112,59 @@ void ko_design_ws_destroy(ko_design_ws *ws)
     free(ws->params);
     free(ws->frames);
     free(ws->rframes);
+    free(ws->sframes);
     free(ws->hparams);
     free(ws->gparams);
     free(ws->gframes);
     free(ws->glu);
     free(ws->gpiv);
     free(ws);
+}
+
+int ko_design_uses_trials(const ko_design_def *d)
+{
+    for (int i = 0; d && i < d->nobj; i++)
+        if (d->obj[i].sim)
+            return 1;
+    return 0;
+}
+
+/* The design's model driven by every simulator trial (ko_sim_trial_run,
+ * as `kneeopt simulate`): the mean RMSE of each compared quantity over
+ * the trials in rmse.  A frame that fails in any trial makes the design
+ * infeasible (its RMSE would leave out a frame others keep); *failed
+ * then names it in msg.  Returns KO_OK or a fatal status. */
+static int simulate_trials(const ko_problem *p, const ko_model *m,
+                           ko_design_ws *ws, double *rmse, int *failed,
+                           char *msg, size_t len)
+{
+    const ko_sim_def *s = p->sim;
+    double sum[KO_SIM_NQ] = {0};
+    *failed = 0;
+    for (size_t i = 0; i < s->ntrials; i++) {
+        ko_sim_trial_result r;
+        int st = ko_sim_trial_run(m, &s->trials[i], p->x0, p->fq, p->weights,
+                                  &p->solver, ws->sframes, &r);
+        if (st != KO_OK)
+            return st;
+        if (r.nfailed && !*failed) {
+            size_t k = 0;
+            while (k < r.nframes && ws->sframes[k].converged)
+                k++;
+            snprintf(msg, len,
+                     "trial %s: %zu of %zu frames failed, the first at theta "
+                     "= %g deg: %s",
+                     s->trials[i].name, r.nfailed, r.nframes,
+                     ws->sframes[k < r.nframes ? k : 0].theta,
+                     ko_reason_token(ws->sframes[k < r.nframes ? k : 0].reason));
+            *failed = 1;
+        }
+        for (int q = 0; q < KO_SIM_NQ; q++)
+            sum[q] += r.rmse[q];
+    }
+    for (int q = 0; q < KO_SIM_NQ; q++)
+        rmse[q] = sum[q] / (double)s->ntrials;
+    return KO_OK;
 }
 
 const ko_frame *ko_design_ws_frames(const ko_design_ws *ws)
@@ -478,6 +538,14 @@ static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
             }
         }
     }
+    /* the simulator trials, for rmse objectives */
+    double rmse[KO_SIM_NQ] = {NAN, NAN, NAN};
+    int sim_failed = 0;
+    char sim_msg[sizeof e->detail] = "";
+    if (st == KO_OK && ko_design_uses_trials(d) &&
+        stats.nconverged == stats.nframes)
+        st = simulate_trials(p, m, ws, rmse, &sim_failed, sim_msg,
+                             sizeof sim_msg);
     ko_model_destroy(m);
     if (st != KO_OK)
         return st;
@@ -490,6 +558,8 @@ static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
         if (st != KO_OK)
             return st;
     }
+    if (sim_failed)
+        set_infeasible(e, KO_DREASON_FRAMES, sim_msg);
     e->nconverged = stats.nconverged;
     ws->nconverged = stats.first_failed; /* the leading converged run */
 
@@ -629,7 +699,14 @@ static int evaluate(const ko_problem *p, const double *v, ko_design_ws *ws,
      * of the range would not be comparable) */
     if (e->nconverged == p->nframes)
         for (int i = 0; i < d->nobj; i++) {
-            e->obj[i] = aggregate(&d->obj[i], ws->frames, p->nframes, fq);
+            e->obj[i] =
+                !d->obj[i].sim ? aggregate(&d->obj[i], ws->frames, p->nframes,
+                                           fq)
+                : d->obj[i].sim <= KO_SIM_NQ
+                    ? rmse[d->obj[i].sim - 1]
+                    : rmse[0] / KO_RMSE_SCALE_FR +
+                          rmse[1] / KO_RMSE_SCALE_ALPHA +
+                          rmse[2] / KO_RMSE_SCALE_MAPL;
             if (!isfinite(e->obj[i])) {
                 snprintf(msg, sizeof msg, "%s is not finite", d->obj[i].name);
                 set_infeasible(e, KO_DREASON_NONFINITE, msg);
@@ -828,6 +905,8 @@ int ko_design_gradient(const ko_problem *p, ko_design_ws *ws, const double *v,
     const int nx = cls->nx, nv = d->nvars;
     const size_t nf = p->nframes;
     ko_smooth_layout lay;
+    if (ko_design_uses_trials(d))
+        return KO_ERR_ARG; /* RMSEs over trials: no exact derivative here */
     const int n = ko_design_smooth_layout(p, &lay);
     memset(dval, 0, (size_t)nv * (size_t)n * sizeof *dval);
     if (e->nconverged != nf || ws->nconverged != nf || !ws->have_bounds)

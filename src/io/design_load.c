@@ -271,7 +271,21 @@ static int read_objectives(loader *L, ko_problem *p, ko_design_def *d)
         if ((st = ko_ld_string(L, k, 1, &s)))
             return st;
         o->column = ko_frames_column(p->cls, s);
-        if (o->column < 0 || strlen(s) >= sizeof o->quantity)
+        o->sim = 0;
+        static const char *const rq[] = {"rmse_Fr", "rmse_alpha",
+                                         "rmse_ma_pl", "rmse_total"};
+        for (int q = 0; q < 4; q++)
+            if (!strcmp(s, rq[q]))
+                o->sim = q + 1;
+        if (o->sim && !p->sim)
+            return ko_ld_fail_at(L, ko_ynode_get(L->root, k), k, KO_ERR_INPUT,
+                                 "'%s' compares the model with simulator "
+                                 "trials; the problem needs a `simulate:` "
+                                 "section",
+                                 s);
+        if (o->sim)
+            o->column = -1;
+        else if (o->column < 0 || strlen(s) >= sizeof o->quantity)
             return ko_ld_fail_at(L, ko_ynode_get(L->root, k), k, KO_ERR_INPUT,
                                  "'%s' is not a quantity of the %s model (an "
                                  "unknown or an output column)",
@@ -291,6 +305,21 @@ static int read_objectives(loader *L, ko_problem *p, ko_design_def *d)
         else
             return ko_ld_fail_at(L, ko_ynode_get(L->root, k), k, KO_ERR_INPUT,
                                  "'%s'; expected mean, max, min or at", s);
+        if (o->sim && o->agg != KO_AGG_MEAN)
+            return ko_ld_fail_at(L, ko_ynode_get(L->root, k), k, KO_ERR_INPUT,
+                                 "'%s'; an RMSE against the trials is "
+                                 "averaged over them: expected mean",
+                                 s);
+        if (o->sim)
+            snprintf(k, sizeof k, "%s.sense", base);
+        if (o->sim && ko_ynode_get(L->root, k)) {
+            const char *sv = NULL;
+            ko_ld_string(L, k, 0, &sv);
+            if (sv && strcmp(sv, "minimize") && strcmp(sv, "minimise"))
+                return ko_ld_fail_at(L, ko_ynode_get(L->root, k), k,
+                                     KO_ERR_INPUT,
+                                     "'%s'; an RMSE is minimized", sv);
+        }
         if (o->agg == KO_AGG_AT) {
             snprintf(k, sizeof k, "%s.angle", base);
             if ((st = ko_ld_number(L, k, "deg", p->flex_start, 0, p->flex_stop,
@@ -313,6 +342,10 @@ static int read_objectives(loader *L, ko_problem *p, ko_design_def *d)
         snprintf(k, sizeof k, "%s.per_fq", base);
         if ((st = ko_ld_bool(L, k, &o->per_fq)))
             return st;
+        if (o->sim && o->per_fq)
+            return ko_ld_fail_at(L, ko_ynode_get(L->root, k), k, KO_ERR_INPUT,
+                                 "an RMSE against the trials is not divided "
+                                 "by the quadriceps force");
         snprintf(k, sizeof k, "%s.name", base);
         if ((st = ko_ld_string(L, k, 0, &s)))
             return st;

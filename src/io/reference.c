@@ -186,7 +186,13 @@ static const key_row design_rows[] = {
     {"design.objectives", "", "yes", "a list of 1 to 4 objectives"},
     {"design.objectives[i].quantity", "", "yes",
      "a frame quantity: an unknown (`Fr`, `Fpl`, `alpha`, ...) or an "
-     "output (`ma_eff`, `ma_pl`, ...)"},
+     "output (`ma_eff`, `ma_pl`, ...); or, with a `simulate:` section, "
+     "an RMSE against its trials (`kneeopt simulate`'s, mean over the "
+     "trials; aggregate `mean`, sense `minimize`): `rmse_Fr` (N), "
+     "`rmse_alpha` (deg), `rmse_ma_pl` (cm) or `rmse_total` = rmse_Fr / "
+     "10 N + rmse_alpha / 1 deg + rmse_ma_pl / 0.1 cm (model calibration; "
+     "no exact gradient: a derivative-free algorithm such as "
+     "`nlopt:bobyqa`, or `gradient=differences`)"},
     {"design.objectives[i].aggregate", "", "yes",
      "`mean`, `max` or `min` over the frames, or `at` one angle"},
     {"design.objectives[i].angle", "deg", "with at",

@@ -142,6 +142,13 @@ static int parse_options(ipopt_prop *ip, char *err, size_t errlen)
     o->min_gap = x[5];
     int st2 = ko_prop_choice(so, "gradient", "exact", "differences", &o->exact,
                              err, errlen);
+    if (st2 == KO_OK && o->exact && ko_design_uses_trials(ip->d)) {
+        snprintf(err, errlen,
+                 "ipopt: an RMSE objective against the simulator trials has "
+                 "no exact gradient; use --opt gradient=differences or a "
+                 "derivative-free algorithm (nlopt:bobyqa, nlopt:cobyla)");
+        st2 = KO_ERR_INPUT;
+    }
     if (st2 == KO_OK)
         st2 =
             ko_prop_scalarization(so, ip->d->nobj, &o->chebyshev, err, errlen);

@@ -199,6 +199,15 @@ static int parse_options(nlopt_prop *np, char *err, size_t errlen)
     }
     int st2 = ko_prop_choice(so, "gradient", "exact", "differences", &o->exact,
                              err, errlen);
+    if (st2 == KO_OK && o->exact && np->alg->gradient &&
+        ko_design_uses_trials(np->d)) {
+        snprintf(err, errlen,
+                 "%s: an RMSE objective against the simulator trials has no "
+                 "exact gradient; use --opt gradient=differences or a "
+                 "derivative-free algorithm (nlopt:bobyqa, nlopt:cobyla)",
+                 np->name);
+        st2 = KO_ERR_INPUT;
+    }
     if (st2 == KO_OK)
         st2 =
             ko_prop_scalarization(so, np->d->nobj, &o->chebyshev, err, errlen);
