@@ -409,7 +409,7 @@ static void every_shipped_problem_loads(void **state)
         "hinged_thesis.yaml",   "hinged_simulator.yaml",
         "thesis_hinge_ap.yaml", "thesis_joint_line.yaml",
         "natural_yz.yaml",      "thesis_os.yaml",
-        "hinge_design.yaml"};
+        "hinge_design.yaml",    "hinged_calibration.yaml"};
     for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
         char path[512], err[1024];
         ko_problem *p = NULL;

@@ -80,7 +80,6 @@ int ko_ld_simulate(loader *L, ko_problem *p)
     p->sim = d;
     ko_sim_opts *o = &d->opts;
     ko_sim_opts_default(o);
-    double v;
     if ((st = ko_ld_number(L, "simulate.sampling_rate", "Hz", 0.0, 1, 1e9,
                            &o->fs, &o->fs)))
         return st;
@@ -110,7 +109,6 @@ int ko_ld_simulate(loader *L, ko_problem *p)
                            &o->stop_angle, &o->stop_angle)) ||
         (st = ko_ld_integer(L, "simulate.stride", 1, 1000000, 5, &o->stride)))
         return st;
-    (void)v;
     /* channel names and the units of .mat files */
     ko_ynode *tmp;
     if ((st = ko_ld_mapping_or_absent(L, "simulate.variables", &tmp)) ||

@@ -6,14 +6,14 @@
 # crash, leak, sanitizer report, timeout (> 10 s on one input) or
 # out-of-memory (> 2 GiB) fails, and the input is printed.
 # Usage: tests/fuzz/run_fuzzers.sh FUZZ_BUILD_DIR [SECONDS_PER_TARGET] [TARGET...]
-#   (SECONDS_PER_TARGET defaults to 60; TARGETs to all three)
+#   (SECONDS_PER_TARGET defaults to 60; TARGETs to all four)
 set -uo pipefail
 build=$(realpath "${1:?usage: run_fuzzers.sh FUZZ_BUILD_DIR [SECONDS] [TARGET...]}")
 secs=${2:-60}
 shift $(($# < 2 ? $# : 2))
 here=$(cd "$(dirname "$0")" && pwd)
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(problem contact_table evaluation_log)
+[ ${#targets[@]} -gt 0 ] || targets=(problem contact_table evaluation_log trial_csv)
 scratch=$(mktemp -d "${TMPDIR:-/tmp}/kneeopt-fuzzrun-XXXXXX")
 trap 'rm -rf "$scratch"' EXIT
 status=0
