@@ -633,6 +633,22 @@ static void calibration_recovers_the_perturbation(void **state)
     /* rmse_total (a sum of RMSEs scaled by 10 N, 1 deg, 0.1 cm) */
     assert_true(v[3] < 0.05);
     free(csv);
+    /* exact gradients do not cover the trials: refused, not wrong */
+    snprintf(pf, sizeof pf, "%s/exact.yaml", tmpdir);
+    snprintf(text, sizeof text,
+             "base: %s\nflexion: {start: 20, stop: 90, step: 5}\n"
+             "design:\n  variables:\n"
+             "    - {key: hinge.x, lower: 3.5, upper: 4.0}\n"
+             "  objectives:\n"
+             "    - {quantity: rmse_Fr, aggregate: mean, sense: minimize}\n",
+             SIMULATOR);
+    write_file(pf, text);
+    snprintf(out, sizeof out, "%s/exactrun", tmpdir);
+    r = cli_run("optimize", pf, "-o", out, "-q", "--algorithm", "nlopt:slsqp",
+                "--budget", "10", NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "has no exact gradient"));
+    cli_free(&r);
     ko_model_destroy(truth);
     ko_problem_destroy(p);
 }
