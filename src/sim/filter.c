@@ -16,6 +16,17 @@
 
 #define NC (KO_SIM_MAX_ORDER + 1)
 
+/* re + i im, without C11's CMPLX (which clang with glibc lacks) nor the
+ * float-typed I: a complex is an array of its two parts (C11 6.2.5). */
+static double complex cpx(double re, double im)
+{
+    double complex z;
+    double *p = (double *)&z;
+    p[0] = re;
+    p[1] = im;
+    return z;
+}
+
 /* Coefficients of prod_k (z - r_k), highest power first (numpy.poly). */
 static void poly_from_roots(const double complex *r, int n, double complex *c)
 {
@@ -42,7 +53,8 @@ int ko_butter_lowpass(int order, double wn, double *b, double *a)
     double complex kz = 1.0, kp = 1.0;
     for (int k = 0; k < order; k++) {
         double m = (double)(-order + 1 + 2 * k);
-        double complex pa = -cexp(CMPLX(0.0, pi * m / (2.0 * order))) * warped;
+        double arg = pi * m / (2.0 * order);
+        double complex pa = -cpx(cos(arg), sin(arg)) * warped;
         /* bilinear_zpk: s -> 2 fs (z - 1) / (z + 1) */
         p[k] = (2.0 * fs + pa) / (2.0 * fs - pa);
         z[k] = -1.0; /* the prototype's zeros at infinity go to z = -1 */
