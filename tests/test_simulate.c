@@ -462,6 +462,11 @@ static void bad_trial_files_exit_2_naming_them(void **state)
          "PTMA_vec (mm)\n20,3,100,50,47\n20,nan,100,50,47\n",
          "nan.csv:3: column 2: 'nan' is not a finite number"},
         {"empty.csv", "", "empty.csv: empty"},
+        /* fuzz_trial_csv found: 4e307 kN is finite, its newtons are not */
+        {"overflow.csv",
+         "theta_vec (deg),alpha_vec (deg),Fq_vec (kN),PF_vec (N),"
+         "PTMA_vec (mm)\n20,3,4e307,50,47\n",
+         "overflow.csv:2: column 3: 4e+307 overflows when converted to N"},
         {"rows.csv",
          "theta_vec (deg),alpha_vec (deg),Fq_vec (N),PF_vec (N),"
          "PTMA_vec (mm)\n",

@@ -292,10 +292,21 @@ int ko_trial_parse_csv(const char *path, const char *text, size_t len,
             st = KO_ERR_INPUT;
             goto done;
         }
-        for (int c = 0; c < NSER; c++)
-            if (col[c] >= 0)
-                (c == KO_NCH ? raw->time : raw->ch[c])[n] =
-                    fac[c] * v[col[c]];
+        for (int c = 0; c < NSER; c++) {
+            if (col[c] < 0)
+                continue;
+            double x = fac[c] * v[col[c]];
+            if (!isfinite(x)) {
+                snprintf(err, errlen,
+                         "%s:%d: column %d: %g overflows when converted to "
+                         "%s",
+                         path, it.lineno, col[c] + 1, v[col[c]],
+                         c == KO_NCH ? "s" : ko_channel_unit(c));
+                st = KO_ERR_INPUT;
+                goto done;
+            }
+            (c == KO_NCH ? raw->time : raw->ch[c])[n] = x;
+        }
         lines[n] = it.lineno;
         n++;
     }
@@ -396,11 +407,12 @@ static int read_mat(const char *path, const ko_sim_opts *opts,
                 double x = v->class_type == MAT_C_DOUBLE
                                ? ((const double *)v->data)[i]
                                : (double)((const float *)v->data)[i];
-                if (!isfinite(x)) {
+                if (!isfinite(x) || !isfinite(fac * x)) {
                     snprintf(err, errlen,
                              "%s: variable '%s', sample %zu: %g is not "
-                             "finite",
-                             path, name, i + 1, x);
+                             "finite%s",
+                             path, name, i + 1, x,
+                             isfinite(x) ? " once converted" : "");
                     st = KO_ERR_INPUT;
                 }
                 dst[i] = fac * x;

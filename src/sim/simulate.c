@@ -176,6 +176,17 @@ int ko_trial_process(const ko_sim_opts *o, const ko_trial_raw *raw,
             memcpy(f[c], raw->ch[c], n * sizeof *f[c]);
         if (st != KO_OK)
             goto done;
+        for (size_t i = 0; i < n; i++)
+            if (!isfinite(f[c][i])) {
+                /* values near the largest double overflow in the filter's
+                 * sums: no measurement is that large */
+                snprintf(err, errlen,
+                         "%s at sample %zu is not finite after the low-pass "
+                         "filter (values of up to %g in the file)",
+                         ko_channel_name(c), i + 1, raw->ch[c][i]);
+                st = KO_ERR_INPUT;
+                goto done;
+            }
     }
     /* the driver's endframe: the first sample (after filtering) past the
      * stop angle.  Its loop leaves endframe = 0, and so no frames, when
