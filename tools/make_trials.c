@@ -175,7 +175,12 @@ int main(int argc, char **argv)
         }
         snprintf(path, sizeof path, "%s/trial%d.mat", outdir, k + 1);
         remove(path);
-        mat_t *mat = Mat_CreateVer(path, NULL, MAT_FT_MAT5);
+        /* a fixed header (libmatio's default holds the time of day), so
+         * that the files come out the same at every run */
+        mat_t *mat = Mat_CreateVer(
+            path, "MATLAB 5.0 MAT-file, SYNTHETIC knee-simulator trial, "
+                  "kneeopt tools/make_trials.c",
+            MAT_FT_MAT5);
         if (!mat) {
             fprintf(stderr, "make_trials: cannot create %s\n", path);
             return 1;
