@@ -129,14 +129,23 @@ static int write_trial_svg(const char *path, const ko_problem *p,
         double *pq = pred + (size_t)q * t->n;
         for (size_t k = 0; k < t->n; k++)
             pq[k] = ko_sim_predicted(p->cls, &fr[k], q);
-        s[q][0] = (ko_plot_series){"model (predicted)", t->ch[KO_CH_THETA], pq,
-                                   t->n, KO_PLOT_LINE, 1};
-        s[q][1] = (ko_plot_series){"experiment (measured)", t->ch[KO_CH_THETA],
-                                   t->ch[ko_sim_quantity_channel(q)], t->n,
-                                   KO_PLOT_MARKERS, 0};
+        s[q][0] = (ko_plot_series){.label = "model (predicted)",
+                                   .x = t->ch[KO_CH_THETA],
+                                   .y = pq,
+                                   .n = t->n,
+                                   .style = KO_PLOT_LINE,
+                                   .highlight = 1};
+        s[q][1] = (ko_plot_series){.label = "experiment (measured)",
+                                   .x = t->ch[KO_CH_THETA],
+                                   .y = t->ch[ko_sim_quantity_channel(q)],
+                                   .n = t->n,
+                                   .style = KO_PLOT_MARKERS};
         snprintf(yl[q], sizeof yl[q], "%s (%s)", q_names[q], q_units[q]);
-        pan[q] = (ko_plot_panel){q_titles[q], "knee flexion theta (deg)",
-                                 yl[q], s[q], 2};
+        pan[q] = (ko_plot_panel){.title = q_titles[q],
+                                 .xlabel = "knee flexion theta (deg)",
+                                 .ylabel = yl[q],
+                                 .series = s[q],
+                                 .nseries = 2};
     }
     snprintf(title, sizeof title, "%s: trial %s, model vs experiment",
              p->name, t->name);
