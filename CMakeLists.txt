@@ -4,6 +4,7 @@ project(kneeopt VERSION 0.1.0 LANGUAGES C)
 option(KNEEOPT_BUILD_TESTS "Build the CTest test suite" ON)
 option(KNEEOPT_BUILD_BENCH "Build the benchmarks in bench/ (needs libcminpack-dev)" ON)
 
+option(KNEEOPT_WITH_MPI "Spread searches over MPI ranks (Open MPI; docs/mpi.md)" OFF)
 option(KNEEOPT_FUZZ "Build the libFuzzer targets in tests/fuzz/ (clang only)" OFF)
 set(KNEEOPT_SANITIZE "" CACHE STRING
     "Sanitizers for every target: address,undefined or thread (empty: none)")
@@ -72,6 +73,9 @@ set(KNEEOPT_WARNINGS -Wall -Wextra -Wshadow -Wstrict-prototypes
 file(GLOB_RECURSE KNEEOPT_LIB_SOURCES CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/src/*.c)
 list(FILTER KNEEOPT_LIB_SOURCES EXCLUDE REGEX "/src/cli/")
+if(NOT KNEEOPT_WITH_MPI)
+  list(FILTER KNEEOPT_LIB_SOURCES EXCLUDE REGEX "/src/search/mpi_batch\\.c$")
+endif()
 configure_file(src/version.h.in ${PROJECT_BINARY_DIR}/generated/kneeopt/version.h)
 
 add_library(kneeopt ${KNEEOPT_LIB_SOURCES})
@@ -85,6 +89,16 @@ target_include_directories(kneeopt
   PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(kneeopt PRIVATE ${KNEEOPT_WARNINGS} -ffp-contract=off)
 target_compile_definitions(kneeopt PRIVATE _POSIX_C_SOURCE=200809L)
+if(KNEEOPT_WITH_MPI)
+  # Open MPI (libopenmpi-dev): the ranks of `mpirun -n N kneeopt optimize`.
+  # Linked first on purpose: Debian's sequential MUMPS (under Ipopt)
+  # exports stubs named MPI_Init, MPI_Comm_rank, MPI_Finalize and
+  # MPI_Wtime, and whichever library comes first in the link order gives
+  # the program its MPI_Comm_rank (with MUMPS first every rank is rank 0).
+  find_package(MPI REQUIRED COMPONENTS C)
+  target_link_libraries(kneeopt PUBLIC MPI::MPI_C)
+  target_compile_definitions(kneeopt PUBLIC KNEEOPT_WITH_MPI=1)
+endif()
 target_link_libraries(kneeopt PUBLIC OpenMP::OpenMP_C Threads::Threads PkgConfig::YAML m
                       PRIVATE NLopt::nlopt PkgConfig::IPOPT ZLIB::ZLIB)
 
@@ -102,6 +116,7 @@ target_link_libraries(kneeopt_cli PUBLIC kneeopt::kneeopt)
 add_executable(kneeopt_exe src/cli/main.c)
 set_target_properties(kneeopt_exe PROPERTIES OUTPUT_NAME kneeopt)
 target_compile_options(kneeopt_exe PRIVATE ${KNEEOPT_WARNINGS})
+target_compile_definitions(kneeopt_exe PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(kneeopt_exe PRIVATE kneeopt_cli)
 
 # ---------------------------------------------------------------- install

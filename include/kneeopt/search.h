@@ -44,6 +44,33 @@ int ko_evaluator_run_smooth(ko_evaluator *e, const double *designs, size_t n,
                             ko_design_eval *results, double *vals,
                             size_t nval);
 
+/* As ko_evaluator_run_smooth, always in this process (what a backend
+ * uses for its own share of a batch). */
+int ko_evaluator_run_local(ko_evaluator *e, const double *designs, size_t n,
+                           ko_design_eval *results, double *vals,
+                           size_t nval);
+
+/*
+ * A backend that spreads an evaluator's batches over more processes (the
+ * MPI build's, src/search/mpi_batch.c).  run() must give what
+ * ko_evaluator_run_local would, slot for slot; local is the evaluator
+ * itself, for the backend's own share.  width() is the threads the
+ * backend evaluates with in all (a sampler sizes its batches by it).
+ */
+typedef struct ko_eval_backend {
+    int (*run)(void *ctx, ko_evaluator *local, const double *designs,
+               size_t n, ko_design_eval *results, double *vals, size_t nval);
+    int (*width)(void *ctx);
+    void *ctx;
+} ko_eval_backend;
+
+/* Routes e's batches through backend b (copied; NULL: this process). */
+void ko_evaluator_set_backend(ko_evaluator *e, const ko_eval_backend *b);
+
+/* Threads evaluating a batch in all: the backend's width, else
+ * ko_evaluator_nthreads. */
+int ko_evaluator_width(const ko_evaluator *e);
+
 /* Progress of a search, reported after each batch. */
 typedef struct ko_search_progress {
         uint64_t done, total; /* designs evaluated (incl. resumed), planned */
@@ -116,6 +143,9 @@ typedef struct ko_search_opts {
     ko_search_plot_fn plot_front; /* draws front.svg (two or more
                                      objectives); NULL = no front.svg */
     void *plot_ctx;
+    const ko_eval_backend *backend; /* NULL: evaluate in this process;
+                                       else every batch goes through it
+                                       (the MPI build's ranks) */
 } ko_search_opts;
 
 typedef struct ko_search_result {

@@ -322,6 +322,14 @@ static int optimize(int argc, char *const *argv, FILE *out, FILE *err,
                                       rs);
         so.refresh_seconds = v;
     }
+    /* an MPI job: rank 0 goes on with the workers' backend, a worker
+     * serves rank 0 until the search is done */
+    int served = 0;
+    st = ko_cli_distribute(err, p, so.threads, &so.backend, &served);
+    if (served || st != KO_EXIT_OK) {
+        ko_problem_destroy(p);
+        return st;
+    }
     struct sigaction sa, old_int, old_term, old_hup;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
@@ -343,6 +351,7 @@ static int optimize(int argc, char *const *argv, FILE *out, FILE *err,
     sigaction(SIGTERM, &old_term, NULL);
     sigaction(SIGHUP, &old_hup, NULL);
     int rc;
+    ko_cli_distribute_note(err, quiet);
     if (st != KO_OK) {
         fprintf(err, "kneeopt: error: %s\n", msg);
         rc = (st == KO_ERR_INPUT || st == KO_ERR_RANGE) ? KO_EXIT_USAGE

@@ -12,6 +12,7 @@ struct ko_evaluator {
     const ko_problem *p;
     int nthreads;
     ko_design_ws **ws; /* one per thread, allocated once */
+    ko_eval_backend backend; /* run == NULL: this process only */
 };
 
 int ko_evaluator_create(const ko_problem *p, int nthreads, ko_evaluator **out)
@@ -64,8 +65,31 @@ int ko_evaluator_run(ko_evaluator *e, const double *designs, size_t n,
     return ko_evaluator_run_smooth(e, designs, n, results, NULL, 0);
 }
 
+void ko_evaluator_set_backend(ko_evaluator *e, const ko_eval_backend *b)
+{
+    if (b)
+        e->backend = *b;
+    else
+        e->backend.run = NULL;
+}
+
+int ko_evaluator_width(const ko_evaluator *e)
+{
+    return e->backend.run && e->backend.width ? e->backend.width(e->backend.ctx)
+                                              : e->nthreads;
+}
+
 int ko_evaluator_run_smooth(ko_evaluator *e, const double *designs, size_t n,
                             ko_design_eval *results, double *vals, size_t nval)
+{
+    if (e->backend.run)
+        return e->backend.run(e->backend.ctx, e, designs, n, results, vals,
+                              nval);
+    return ko_evaluator_run_local(e, designs, n, results, vals, nval);
+}
+
+int ko_evaluator_run_local(ko_evaluator *e, const double *designs, size_t n,
+                           ko_design_eval *results, double *vals, size_t nval)
 {
     const int nv = e->p->design->nvars;
     int status = KO_OK;

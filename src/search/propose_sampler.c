@@ -68,8 +68,9 @@ static int sp_create(const ko_prop_env *env, const char *name, void **self,
     if (sp->total > o->budget)
         sp->total = o->budget;
     /* batches big enough to keep every thread busy, small enough for a
-     * progress line and a log flush every fraction of a second */
-    sp->batch = 256 * (size_t)ko_evaluator_nthreads(env->ev);
+     * progress line and a log flush every fraction of a second (every
+     * thread of every MPI rank counts; the designs do not depend on it) */
+    sp->batch = 256 * (size_t)ko_evaluator_width(env->ev);
     *self = sp;
     return KO_OK;
 }

@@ -1353,6 +1353,7 @@ static int search_locked(ko_problem *p, const ko_search_opts *o,
         (st = ko_evaluator_create(p, o->threads, &r->ev)) != KO_OK ||
         (st = ko_design_ws_create(p, &ws)) != KO_OK)
         goto done;
+    ko_evaluator_set_backend(r->ev, o->backend);
     r->env.p = p;
     r->env.o = o;
     r->env.ev = r->ev;
