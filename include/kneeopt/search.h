@@ -61,11 +61,30 @@ typedef struct ko_eval_backend {
     int (*run)(void *ctx, ko_evaluator *local, const double *designs,
                size_t n, ko_design_eval *results, double *vals, size_t nval);
     int (*width)(void *ctx);
+    /* Optional: runs n independent tasks of the search's proposer (an
+     * optimizer's subproblems), task k given by in[k] (in_len[k] bytes),
+     * on whichever rank is free; each rank runs a task with its copy of
+     * the proposer (local(self, ...) on this one).  out[k] receives the
+     * task's output (malloc'd, out_len[k] bytes; the caller frees it).
+     * Returns KO_OK or the first failing task's status. */
+    int (*tasks)(void *ctx, size_t n, const void *const *in,
+                 const size_t *in_len, void **out, size_t *out_len,
+                 int (*local)(void *self, const void *in, size_t in_len,
+                              void **out, size_t *out_len),
+                 void *self);
     void *ctx;
 } ko_eval_backend;
 
 /* Routes e's batches through backend b (copied; NULL: this process). */
 void ko_evaluator_set_backend(ko_evaluator *e, const ko_eval_backend *b);
+
+/* Runs tasks through e's backend (see ko_eval_backend.tasks); KO_ERR_ARG
+ * when e has no backend that runs tasks (the caller runs them itself). */
+int ko_evaluator_tasks(ko_evaluator *e, size_t n, const void *const *in,
+                       const size_t *in_len, void **out, size_t *out_len,
+                       int (*local)(void *self, const void *in, size_t in_len,
+                                    void **out, size_t *out_len),
+                       void *self);
 
 /* Threads evaluating a batch in all: the backend's width, else
  * ko_evaluator_nthreads. */

@@ -152,6 +152,7 @@ int ko_cmd_evaluate(int argc, char *const *argv, FILE *out, FILE *err);
 int ko_cmd_optimize(int argc, char *const *argv, FILE *out, FILE *err);
 
 struct ko_eval_backend;
+struct ko_search_opts;
 /*
  * The MPI build's seam (cli_mpi.c; docs/mpi.md), called by a command that
  * spreads its work just before the work.  In a job of one process (or
@@ -159,10 +160,12 @@ struct ko_eval_backend;
  * 0 it prepares p (ko_design_prepare), meets the workers and returns
  * KO_EXIT_OK with *backend set, or prints the first failure of any rank
  * and returns its exit status.  On a worker it prepares p, meets, then
- * evaluates what rank 0 sends until it is done: returns rank 0's exit
+ * evaluates what rank 0 sends (with so's threads, and so's algorithm
+ * for an optimizer's subproblems) until it is done: returns rank 0's exit
  * status with *served = 1 (the command must then return it at once).
  */
-int ko_cli_distribute(FILE *err, struct ko_problem *p, int threads,
+int ko_cli_distribute(FILE *err, struct ko_problem *p,
+                      const struct ko_search_opts *so,
                       const struct ko_eval_backend **backend, int *served);
 
 /* After a distributed command on rank 0 (unless quiet): the designs each

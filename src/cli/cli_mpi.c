@@ -12,7 +12,7 @@
 
 #include <stdio.h>
 
-int ko_cli_distribute(FILE *err, ko_problem *p, int threads,
+int ko_cli_distribute(FILE *err, ko_problem *p, const ko_search_opts *so,
                       const ko_eval_backend **backend, int *served)
 {
     *backend = NULL;
@@ -31,12 +31,12 @@ int ko_cli_distribute(FILE *err, ko_problem *p, int threads,
         return KO_EXIT_USAGE;
     }
     char why[1200] = "";
-    int met = ko_mpi_meet(st, msg, p, threads, why, sizeof why);
+    int met = ko_mpi_meet(st, msg, p, so->threads, why, sizeof why);
     if (ko_mpi_rank() > 0) {
         *served = 1;
         if (met != KO_OK)
             return KO_EXIT_USAGE; /* ko_mpi_finish gives rank 0's status */
-        return ko_mpi_serve(p, threads);
+        return ko_mpi_serve(p, so->threads, so);
     }
     if (met != KO_OK) {
         fprintf(err, "kneeopt: error: %s\n", why);
@@ -46,7 +46,7 @@ int ko_cli_distribute(FILE *err, ko_problem *p, int threads,
 #else
     (void)err;
     (void)p;
-    (void)threads;
+    (void)so;
 #endif
     return KO_EXIT_OK;
 }
@@ -56,10 +56,18 @@ void ko_cli_distribute_note(FILE *err, int quiet)
 #ifdef KNEEOPT_WITH_MPI
     if (quiet || ko_mpi_size() < 2 || ko_mpi_rank() != 0)
         return;
-    fprintf(err, "kneeopt: mpi: designs evaluated by each of the %d ranks:",
+    uint64_t tasks = 0;
+    for (int r = 0; r < ko_mpi_size(); r++)
+        tasks += ko_mpi_tasks(r);
+    fprintf(err, "kneeopt: mpi: %d ranks; batch designs evaluated by each:",
             ko_mpi_size());
     for (int r = 0; r < ko_mpi_size(); r++)
         fprintf(err, " %llu", (unsigned long long)ko_mpi_evaluated(r));
+    if (tasks) {
+        fprintf(err, "; subproblems run by each:");
+        for (int r = 0; r < ko_mpi_size(); r++)
+            fprintf(err, " %llu", (unsigned long long)ko_mpi_tasks(r));
+    }
     fprintf(err, "\n");
 #else
     (void)err;

@@ -325,7 +325,7 @@ static int optimize(int argc, char *const *argv, FILE *out, FILE *err,
     /* an MPI job: rank 0 goes on with the workers' backend, a worker
      * serves rank 0 until the search is done */
     int served = 0;
-    st = ko_cli_distribute(err, p, so.threads, &so.backend, &served);
+    st = ko_cli_distribute(err, p, &so, &so.backend, &served);
     if (served || st != KO_EXIT_OK) {
         ko_problem_destroy(p);
         return st;

@@ -79,6 +79,18 @@ int ko_evaluator_width(const ko_evaluator *e)
                                               : e->nthreads;
 }
 
+int ko_evaluator_tasks(ko_evaluator *e, size_t n, const void *const *in,
+                       const size_t *in_len, void **out, size_t *out_len,
+                       int (*local)(void *self, const void *in, size_t in_len,
+                                    void **out, size_t *out_len),
+                       void *self)
+{
+    if (!e->backend.run || !e->backend.tasks)
+        return KO_ERR_ARG;
+    return e->backend.tasks(e->backend.ctx, n, in, in_len, out, out_len, local,
+                            self);
+}
+
 int ko_evaluator_run_smooth(ko_evaluator *e, const double *designs, size_t n,
                             ko_design_eval *results, double *vals, size_t nval)
 {

@@ -1,7 +1,9 @@
 /* mpi_batch.c - the batch evaluator over MPI ranks (see mpi_batch.h and
  * docs/mpi.md for the protocol and its scaling model). */
 #include "search/mpi_batch.h"
+#include "kneeopt/archive.h"
 #include "kneeopt/status.h"
+#include "search/proposer.h"
 
 #include <mpi.h>
 #include <signal.h>
@@ -20,7 +22,9 @@ enum {
     TAG_VERDICT = 2, /* 0 -> worker: go or not (verdict_msg) */
     TAG_CHUNK = 3,   /* 0 -> worker: chunk_hdr + designs */
     TAG_RESULT = 4,  /* worker -> 0: chunk_hdr + evaluations + values */
-    TAG_STOP = 5     /* 0 -> worker: int exit status */
+    TAG_STOP = 5,    /* 0 -> worker: int exit status */
+    TAG_TASK = 6,    /* 0 -> worker: uint64 index + a proposer's task */
+    TAG_TASK_OUT = 7 /* worker -> 0: uint64 index, int32 status, output */
 };
 
 /* Rank 0 evaluates chunks itself between serving requests only in small
@@ -62,9 +66,9 @@ static struct {
     int rc;              /* a worker's exit status: rank 0's */
     int width;           /* threads of all ranks */
     int nvars;
-    uint64_t *evaluated; /* per rank (rank 0) */
+    uint64_t *evaluated; /* designs per rank (rank 0), then tasks */
     ko_eval_backend backend;
-} job = {0, 1, 0, 0, 0, 0, 1, 0, NULL, {NULL, NULL, NULL}};
+} job = {0, 1, 0, 0, 0, 0, 1, 0, NULL, {NULL, NULL, NULL, NULL}};
 
 int ko_mpi_init(int *argc, char ***argv, char *err, size_t errlen)
 {
@@ -112,6 +116,13 @@ int ko_mpi_size(void)
 uint64_t ko_mpi_evaluated(int r)
 {
     return job.evaluated && r >= 0 && r < job.size ? job.evaluated[r] : 0;
+}
+
+uint64_t ko_mpi_tasks(int r)
+{
+    return job.evaluated && r >= 0 && r < job.size
+               ? job.evaluated[job.size + r]
+               : 0;
 }
 
 /* ------------------------------------------------------------ meeting */
@@ -215,7 +226,7 @@ static int meet(int st, const char *msg, const ko_problem *p, int threads,
     job.width = width;
     job.nvars = me.nvars;
     if (go) {
-        job.evaluated = calloc((size_t)job.size, sizeof *job.evaluated);
+        job.evaluated = calloc(2 * (size_t)job.size, sizeof *job.evaluated);
         if (!job.evaluated)
             MPI_Abort(MPI_COMM_WORLD, 1);
     }
@@ -367,6 +378,110 @@ static int mpi_run(void *ctx, ko_evaluator *local, const double *designs,
     return d.status;
 }
 
+/* A task message: its index and status, then its bytes. */
+typedef struct task_hdr {
+    uint64_t k;
+    int32_t status;
+    int32_t pad;
+} task_hdr;
+
+static void send_task(size_t k, int w, const void *const *in,
+                      const size_t *in_len, char **buf, MPI_Request *req)
+{
+    task_hdr h = {k, KO_OK, 0};
+    buf[k] = malloc(sizeof h + in_len[k]);
+    if (!buf[k])
+        MPI_Abort(MPI_COMM_WORLD, 1);
+    memcpy(buf[k], &h, sizeof h);
+    memcpy(buf[k] + sizeof h, in[k], in_len[k]);
+    MPI_Isend(buf[k], (int)(sizeof h + in_len[k]), MPI_BYTE, w, TAG_TASK,
+              MPI_COMM_WORLD, &req[k]);
+}
+
+/* An optimizer's round of independent tasks: one task at a time to each
+ * worker (a task is a whole local optimization, seconds long: holding a
+ * second one back would only leave another rank idle at the end). */
+static int mpi_tasks(void *ctx, size_t n, const void *const *in,
+                     const size_t *in_len, void **out, size_t *out_len,
+                     int (*local)(void *self, const void *in, size_t in_len,
+                                  void **out, size_t *out_len),
+                     void *self)
+{
+    (void)ctx;
+    int main_thread = 0;
+    MPI_Is_thread_main(&main_thread);
+#ifdef _OPENMP
+    if (omp_in_parallel())
+        main_thread = 0;
+#endif
+    if (!main_thread || job.size < 2 || !job.go)
+        return KO_ERR_ARG;
+    char **buf = calloc(n, sizeof *buf);
+    MPI_Request *req = malloc(n * sizeof *req);
+    if (!buf || !req) {
+        free(buf);
+        free(req);
+        return KO_ERR_NOMEM;
+    }
+    for (size_t k = 0; k < n; k++) {
+        req[k] = MPI_REQUEST_NULL;
+        out[k] = NULL;
+        out_len[k] = 0;
+    }
+    size_t next = 0, done = 0;
+    int status = KO_OK;
+    for (int w = 1; w < job.size && next < n; w++, next++)
+        send_task(next, w, in, in_len, buf, req);
+    const int self_runs = job.size <= MASTER_EVAL_MAX_RANKS;
+    while (done < n) {
+        int flag = 0;
+        MPI_Status ms;
+        if (self_runs && next < n)
+            MPI_Iprobe(MPI_ANY_SOURCE, TAG_TASK_OUT, MPI_COMM_WORLD, &flag,
+                       &ms);
+        if (self_runs && next < n && !flag) {
+            size_t k = next++;
+            int st = local(self, in[k], in_len[k], &out[k], &out_len[k]);
+            job.evaluated[job.size]++;
+            if (st != KO_OK && status == KO_OK)
+                status = st;
+            done++;
+            continue;
+        }
+        if (!flag)
+            MPI_Probe(MPI_ANY_SOURCE, TAG_TASK_OUT, MPI_COMM_WORLD, &ms);
+        int bytes = 0;
+        MPI_Get_count(&ms, MPI_BYTE, &bytes);
+        char *b = malloc((size_t)bytes);
+        if (!b || (size_t)bytes < sizeof(task_hdr))
+            MPI_Abort(MPI_COMM_WORLD, 1);
+        MPI_Recv(b, bytes, MPI_BYTE, ms.MPI_SOURCE, TAG_TASK_OUT,
+                 MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        task_hdr h;
+        memcpy(&h, b, sizeof h);
+        if (h.k >= n || out[h.k])
+            MPI_Abort(MPI_COMM_WORLD, 1);
+        if (h.status != KO_OK && status == KO_OK)
+            status = h.status;
+        out_len[h.k] = (size_t)bytes - sizeof h;
+        out[h.k] = malloc(out_len[h.k] ? out_len[h.k] : 1);
+        if (!out[h.k])
+            MPI_Abort(MPI_COMM_WORLD, 1);
+        memcpy(out[h.k], b + sizeof h, out_len[h.k]);
+        free(b);
+        job.evaluated[job.size + ms.MPI_SOURCE]++;
+        done++;
+        if (next < n)
+            send_task(next++, ms.MPI_SOURCE, in, in_len, buf, req);
+    }
+    MPI_Waitall((int)n, req, MPI_STATUSES_IGNORE);
+    for (size_t k = 0; k < n; k++)
+        free(buf[k]);
+    free(buf);
+    free(req);
+    return status;
+}
+
 static int mpi_width(void *ctx)
 {
     (void)ctx;
@@ -379,6 +494,7 @@ const ko_eval_backend *ko_mpi_backend(void)
         return NULL;
     job.backend.run = mpi_run;
     job.backend.width = mpi_width;
+    job.backend.tasks = mpi_tasks;
     job.backend.ctx = NULL;
     return &job.backend;
 }
@@ -397,8 +513,102 @@ static long kill_after(void)
     return -1;
 }
 
-int ko_mpi_serve(const ko_problem *p, int threads)
+static int no_design(void *core, uint64_t id, double *v)
 {
+    (void)core;
+    (void)id;
+    (void)v;
+    return KO_ERR_ARG;
+}
+
+/* A worker's copy of the search's proposer, for its tasks: made from the
+ * same problem and options as rank 0's (the archive it starts from is
+ * empty; a task is given all it reads from rank 0's). */
+typedef struct worker_prop {
+    const ko_proposer_class *pc;
+    void *self;
+    ko_prop_env env;
+    ko_archive *archive;
+    ko_design_eval nominal;
+    double ref_min[KO_MAX_OBJ];
+} worker_prop;
+
+static int worker_prop_make(worker_prop *w, const ko_problem *p,
+                            const ko_search_opts *so, ko_evaluator *ev)
+{
+    const char *name;
+    char err[512];
+    double v[KO_MAX_DVARS];
+    ko_design_ws *ws = NULL;
+    if (!so || !(w->pc = ko_proposer_find(so->algorithm, &name)) ||
+        !w->pc->run_task)
+        return KO_ERR_ARG;
+    int st = ko_design_ws_create(p, &ws);
+    if (st == KO_OK) {
+        ko_design_nominal(p, v);
+        st = ko_design_evaluate(p, v, ws, &w->nominal);
+    }
+    ko_design_ws_destroy(ws);
+    if (st == KO_OK)
+        st = ko_archive_create(p->design->nobj, &w->archive);
+    if (st != KO_OK)
+        return st;
+    ko_design_ref_min(p, &w->nominal, w->ref_min);
+    w->env.p = p;
+    w->env.o = so;
+    w->env.ev = ev;
+    w->env.archive = w->archive;
+    w->env.ref_min = w->ref_min;
+    w->env.nominal = &w->nominal;
+    w->env.design_of = no_design;
+    w->env.core = NULL;
+    return w->pc->create(&w->env, name, &w->self, err, sizeof err);
+}
+
+static void worker_prop_free(worker_prop *w)
+{
+    if (w->pc && w->self)
+        w->pc->destroy(w->self);
+    ko_archive_destroy(w->archive);
+}
+
+/* Runs one task message of in (bytes long) and sends its output. */
+static void serve_task(worker_prop *w, int *made, const ko_problem *p,
+                       const ko_search_opts *so, ko_evaluator *ev,
+                       const char *in, int bytes)
+{
+    task_hdr h;
+    memcpy(&h, in, sizeof h);
+    void *out = NULL;
+    size_t out_len = 0;
+    if (!*made) {
+        h.status = worker_prop_make(w, p, so, ev);
+        *made = h.status == KO_OK ? 1 : -1;
+    } else if (*made < 0) {
+        h.status = KO_ERR_ARG;
+    }
+    if (*made > 0)
+        h.status = w->pc->run_task(w->self, in + sizeof h,
+                                   (size_t)bytes - sizeof h, &out, &out_len);
+    if (h.status != KO_OK)
+        out_len = 0;
+    char *b = malloc(sizeof h + out_len);
+    if (!b)
+        MPI_Abort(MPI_COMM_WORLD, 1);
+    memcpy(b, &h, sizeof h);
+    if (out_len)
+        memcpy(b + sizeof h, out, out_len);
+    free(out);
+    MPI_Send(b, (int)(sizeof h + out_len), MPI_BYTE, 0, TAG_TASK_OUT,
+             MPI_COMM_WORLD);
+    free(b);
+}
+
+int ko_mpi_serve(const ko_problem *p, int threads, const ko_search_opts *so)
+{
+    worker_prop wp;
+    memset(&wp, 0, sizeof wp);
+    int made = 0;
     ko_evaluator *ev = NULL;
     const int nv = p->design->nvars;
     if (ko_evaluator_create(p, threads, &ev) != KO_OK)
@@ -427,6 +637,13 @@ int ko_mpi_serve(const ko_problem *p, int threads)
         }
         MPI_Recv(in, bytes, MPI_BYTE, 0, ms.MPI_TAG, MPI_COMM_WORLD,
                  MPI_STATUS_IGNORE);
+        if (ms.MPI_TAG == TAG_TASK && (size_t)bytes >= sizeof(task_hdr)) {
+            if (die >= 0 && chunks == die)
+                raise(SIGKILL);
+            chunks++;
+            serve_task(&wp, &made, p, so, ev, in, bytes);
+            continue;
+        }
         chunk_hdr h;
         memcpy(&h, in, sizeof h);
         if (ms.MPI_TAG != TAG_CHUNK ||
@@ -463,6 +680,7 @@ int ko_mpi_serve(const ko_problem *p, int threads)
     free(in);
     free(out[0]);
     free(out[1]);
+    worker_prop_free(&wp);
     ko_evaluator_destroy(ev);
     return rc;
 }

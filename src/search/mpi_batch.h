@@ -55,12 +55,16 @@ int ko_mpi_meet(int st, const char *msg, const ko_problem *p, int threads,
 const ko_eval_backend *ko_mpi_backend(void);
 
 /* A worker, after a successful meeting: evaluates the chunks rank 0
- * sends with an evaluator of `threads` threads over p, until rank 0
- * releases it.  Returns rank 0's exit status. */
-int ko_mpi_serve(const ko_problem *p, int threads);
+ * sends with an evaluator of `threads` threads over p, and runs the
+ * proposer tasks it sends (an optimizer's subproblems, with a proposer
+ * of its own made from so), until rank 0 releases it.  Returns rank 0's
+ * exit status. */
+int ko_mpi_serve(const ko_problem *p, int threads, const ko_search_opts *so);
 
-/* Designs evaluated by rank r so far (rank 0 only; r < ko_mpi_size()). */
+/* Designs of batches evaluated by rank r so far (rank 0 only). */
 uint64_t ko_mpi_evaluated(int r);
+/* Proposer tasks (an optimizer's subproblems) rank r ran so far. */
+uint64_t ko_mpi_tasks(int r);
 
 /*
  * Ends the job for this rank: meets if it has not (rc, the messages it

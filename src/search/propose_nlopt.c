@@ -476,6 +476,136 @@ out:
     t->ws = NULL;
 }
 
+
+/* ------------------------------------------------------------ tasks over MPI */
+
+static uint64_t task_seed(const nlopt_prop *np, int k)
+{
+    return np->env->o->seed * 1000003u + (uint64_t)np->round * 1024u +
+           (uint64_t)k;
+}
+
+/* What a rank needs to run a task (task_run's inputs), and what it sends
+ * back: the designs and evaluations it recorded, its code and counts.
+ * Plain bytes: every rank runs the same kneeopt build (the MPI meeting
+ * checks the problem and ko_design_eval's size). */
+typedef struct task_in {
+    ko_sub sub; /* keep is NULL: task_run screens the rows itself */
+    double aim;
+    double u0[KO_MAX_DVARS];
+    long cap;
+    uint64_t seed;
+} task_in;
+
+typedef struct task_out {
+    int code, status;
+    long ngrad;
+    uint64_t n; /* then n designs (nvars doubles) and n evaluations */
+} task_out;
+
+static int np_run_task(void *self, const void *in, size_t in_len, void **out,
+                       size_t *out_len)
+{
+    nlopt_prop *np = self;
+    const int nv = np->d->nvars;
+    task_in ti;
+    if (in_len != sizeof ti)
+        return KO_ERR_ARG;
+    memcpy(&ti, in, sizeof ti);
+    task t;
+    memset(&t, 0, sizeof t);
+    t.sub = ti.sub;
+    t.sub.keep = NULL;
+    t.aim = ti.aim;
+    t.cap = ti.cap;
+    t.np = np;
+    t.rec.nvars = nv;
+    memcpy(t.u0, ti.u0, sizeof t.u0);
+    task_run(&t, ti.seed);
+    task_out to = {t.code, t.status, t.ngrad, (uint64_t)t.rec.n};
+    size_t len = sizeof to + t.rec.n * ((size_t)nv * sizeof(double) +
+                                       sizeof(ko_design_eval));
+    char *b = malloc(len);
+    if (!b) {
+        ko_prop_batch_free(&t.rec);
+        return KO_ERR_NOMEM;
+    }
+    memcpy(b, &to, sizeof to);
+    if (t.rec.n) {
+        memcpy(b + sizeof to, t.rec.designs,
+               t.rec.n * (size_t)nv * sizeof(double));
+        memcpy(b + sizeof to + t.rec.n * (size_t)nv * sizeof(double),
+               t.rec.evals, t.rec.n * sizeof(ko_design_eval));
+    }
+    ko_prop_batch_free(&t.rec);
+    *out = b;
+    *out_len = len;
+    return KO_OK;
+}
+
+/* Runs the round's tasks through the evaluator's backend (MPI ranks):
+ * KO_ERR_ARG when there is none. */
+static int tasks_spread(nlopt_prop *np, task *ts, int nt)
+{
+    const int nv = np->d->nvars;
+    task_in *ti = calloc((size_t)nt, sizeof *ti);
+    const void **in = calloc((size_t)nt, sizeof *in);
+    size_t *in_len = calloc((size_t)nt, sizeof *in_len);
+    void **out = calloc((size_t)nt, sizeof *out);
+    size_t *out_len = calloc((size_t)nt, sizeof *out_len);
+    int st = KO_ERR_NOMEM;
+    if (!ti || !in || !in_len || !out || !out_len)
+        goto done;
+    for (int k = 0; k < nt; k++) {
+        ti[k].sub = ts[k].sub;
+        ti[k].sub.keep = NULL;
+        ti[k].aim = ts[k].aim;
+        memcpy(ti[k].u0, ts[k].u0, sizeof ti[k].u0);
+        ti[k].cap = ts[k].cap;
+        ti[k].seed = task_seed(np, k);
+        in[k] = &ti[k];
+        in_len[k] = sizeof ti[k];
+    }
+    st = ko_evaluator_tasks(np->env->ev, (size_t)nt, in, in_len, out, out_len,
+                            np_run_task, np);
+    for (int k = 0; k < nt && st == KO_OK; k++) {
+        task_out to;
+        if (out_len[k] < sizeof to) {
+            st = KO_ERR_INTERNAL;
+            break;
+        }
+        memcpy(&to, out[k], sizeof to);
+        size_t per = (size_t)nv * sizeof(double) + sizeof(ko_design_eval);
+        if (out_len[k] != sizeof to + to.n * per) {
+            st = KO_ERR_INTERNAL;
+            break;
+        }
+        ts[k].code = to.code;
+        ts[k].status = to.status;
+        ts[k].ngrad = to.ngrad;
+        const char *b = (const char *)out[k] + sizeof to;
+        for (uint64_t i = 0; i < to.n && st == KO_OK; i++) {
+            double v[KO_MAX_DVARS];
+            ko_design_eval e;
+            memcpy(v, b + i * (size_t)nv * sizeof(double),
+                   (size_t)nv * sizeof(double));
+            memcpy(&e,
+                   b + to.n * (size_t)nv * sizeof(double) + i * sizeof e,
+                   sizeof e);
+            st = ko_prop_batch_push(&ts[k].rec, v, &e);
+        }
+    }
+done:
+    for (int k = 0; out && k < nt; k++)
+        free(out[k]);
+    free(ti);
+    free(in);
+    free(in_len);
+    free(out);
+    free(out_len);
+    return st;
+}
+
 /* ------------------------------------------------------------ proposer */
 
 static int np_create(const ko_prop_env *env, const char *name, void **self,
@@ -586,12 +716,23 @@ static int np_next_batch(void *self, uint64_t done, ko_prop_batch *b, char *err,
         ko_sub_unit(d, v, ts[k].u0);
     }
     int nth = ko_evaluator_nthreads(np->env->ev);
+    /* over MPI ranks when there are any (the same tasks, each on one
+     * rank's thread: the same results), else on this process's threads */
+    int spread = nt > 1 ? tasks_spread(np, ts, nt) : KO_ERR_ARG;
+    if (spread == KO_ERR_ARG) {
 #ifdef _OPENMP
 #pragma omp parallel for num_threads(nth) schedule(dynamic, 1)
 #endif
-    for (int k = 0; k < nt; k++)
-        task_run(&ts[k], so->seed * 1000003u + (uint64_t)np->round * 1024u +
-                             (uint64_t)k);
+        for (int k = 0; k < nt; k++)
+            task_run(&ts[k], task_seed(np, k));
+    } else if (spread != KO_OK) {
+        for (int k = 0; k < nt; k++)
+            ko_prop_batch_free(&ts[k].rec);
+        free(ts);
+        snprintf(err, errlen, "nlopt subproblems over MPI: %s",
+                 ko_status_str(spread));
+        return spread;
+    }
     (void)nth;
     int st = KO_OK, stopped = so->stop && *so->stop;
     for (int k = 0; k < nt && st == KO_OK; k++)
@@ -705,6 +846,7 @@ const ko_proposer_class ko_proposer_nlopt = {
     .next_batch = np_next_batch,
     .restore = np_restore,
     .write_json = np_write_json,
+    .run_task = np_run_task,
     .name = np_name,
     .destroy = np_destroy,
 };

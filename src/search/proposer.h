@@ -93,6 +93,12 @@ typedef struct ko_proposer_class {
      * sequence), so that the budget is left out of the run's fingerprint
      * and --resume --budget N may extend a finished or interrupted run. */
     int (*extendable)(void *self);
+    /* Optional: runs one task that next_batch handed to
+     * ko_evaluator_tasks (an MPI worker calls it on its own proposer,
+     * made with this class's create from the same problem and options).
+     * Returns KO_OK with *out malloc'd, or a status. */
+    int (*run_task)(void *self, const void *in, size_t in_len, void **out,
+                    size_t *out_len);
     /* The algorithm's name as run.json and the fingerprint give it. */
     const char *(*name)(void *self);
     void (*destroy)(void *self);
