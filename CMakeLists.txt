@@ -177,6 +177,22 @@ if(KNEEOPT_BUILD_TESTS)
            COMMAND bash ${PROJECT_SOURCE_DIR}/tests/fuzz/cli_contract.sh
                    $<TARGET_FILE:kneeopt_exe>)
   set_tests_properties(cli_contract PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+  if(KNEEOPT_WITH_MPI)
+    # mpirun against one process (tests/mpi/test_mpi.c; docs/mpi.md)
+    add_executable(test_mpi tests/mpi/test_mpi.c)
+    target_include_directories(test_mpi PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+    target_compile_options(test_mpi PRIVATE -ffp-contract=off)
+    target_compile_options(test_mpi PRIVATE -Wall -Wextra)
+    target_compile_definitions(test_mpi PRIVATE _POSIX_C_SOURCE=200809L
+      KO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      KO_KNEEOPT_EXE="$<TARGET_FILE:kneeopt_exe>"
+      KO_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+    add_dependencies(test_mpi kneeopt_exe)
+    target_link_libraries(test_mpi PRIVATE kneeopt_cli PkgConfig::CMOCKA)
+    add_test(NAME test_mpi COMMAND test_mpi)
+    set_tests_properties(test_mpi PROPERTIES TIMEOUT 300
+      ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=STDOUT;OMP_NUM_THREADS=1")
+  endif()
 endif()
 
 # ---------------------------------------------------------------- fuzz
