@@ -1,19 +1,29 @@
 #!/usr/bin/env bash
 # Installs kneeopt's Debian dependencies (if missing) and builds it in
 # ./build.  Safe to run again: it only installs what is missing and
-# rebuilds what changed.  Usage: ./setup.sh [--sanitizers] [extra cmake -D options]
+# rebuilds what changed.
+# Usage: ./setup.sh [--sanitizers] [--mpi] [extra cmake -D options]
 #   --sanitizers  also installs what the sanitizer and fuzz builds need
 #                 (clang, libomp with archer, clang's sanitizer runtimes
 #                 and libFuzzer; see README "Sanitizers and fuzzing")
+#   --mpi         also installs Open MPI (libopenmpi-dev, openmpi-bin) and
+#                 builds the MPI build into ./build-mpi
+#                 (-DKNEEOPT_WITH_MPI=ON; docs/mpi.md); ./build stays
+#                 without MPI
 set -euo pipefail
 cd "$(dirname "$0")"
 
 PACKAGES="gcc make cmake pkg-config libyaml-dev libcmocka-dev libcminpack-dev
   libnlopt-dev coinor-libipopt-dev zlib1g-dev libexpat1-dev"
-if [ "${1:-}" = "--sanitizers" ]; then
-  PACKAGES="$PACKAGES clang libomp-dev libclang-rt-dev"
+MPI=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --sanitizers) PACKAGES="$PACKAGES clang libomp-dev libclang-rt-dev" ;;
+    --mpi) PACKAGES="$PACKAGES libopenmpi-dev openmpi-bin"; MPI=1 ;;
+    *) break ;;
+  esac
   shift
-fi
+done
 
 missing=""
 for p in $PACKAGES; do
@@ -30,3 +40,7 @@ fi
 
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
 cmake --build build -j"$(nproc)"
+if [ "$MPI" = 1 ]; then
+  cmake -S . -B build-mpi -DCMAKE_BUILD_TYPE=Release -DKNEEOPT_WITH_MPI=ON "$@" >/dev/null
+  cmake --build build-mpi -j"$(nproc)"
+fi

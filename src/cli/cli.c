@@ -224,7 +224,13 @@ static const char usage_optimize[] =
     "  --progress         progress on standard error even when it is not a\n"
     "                     terminal (a line every 10 s)\n"
     "  -q, --quiet        no progress and no summary\n"
-    "  -h, --help         this help\n";
+    "  -h, --help         this help\n"
+    "\n"
+    "On a cluster (the MPI build, ./setup.sh --mpi; docs/mpi.md):\n"
+    "  mpirun -n N build-mpi/kneeopt optimize ... spreads the batches and an\n"
+    "  NLopt round's subproblems over N ranks of --threads threads each;\n"
+    "  rank 0 alone writes DIR, the results are the same bytes as one\n"
+    "  process's, and after a lost rank the same job with --resume goes on.\n";
 
 static const char usage_study[] =
     "Usage: kneeopt study PROBLEM -o DIR [--set KEY=VALUE]... [--threads N]\n"

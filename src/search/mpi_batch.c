@@ -33,7 +33,7 @@ enum {
 #define MASTER_EVAL_MAX_RANKS 8
 /* Chunks a batch is cut into per rank: enough for the ranks that drew
  * cheap (infeasible, early-stopping) designs to take more. */
-#define CHUNKS_PER_RANK 4
+#define CHUNKS_PER_RANK 8
 
 typedef struct meet_msg {
     int st;                /* KO_OK: ready */
@@ -62,17 +62,29 @@ typedef struct chunk_hdr {
  * MPI job, once), so it is the one module state outside an object. */
 static struct {
     int rank, size;
+    int initialized; /* MPI_Init_thread was called */
     int met, go, finished;
     int rc;              /* a worker's exit status: rank 0's */
     int width;           /* threads of all ranks */
     int nvars;
     uint64_t *evaluated; /* designs per rank (rank 0), then tasks */
     ko_eval_backend backend;
-} job = {0, 1, 0, 0, 0, 0, 1, 0, NULL, {NULL, NULL, NULL, NULL}};
+} job = {0, 1, 0, 0, 0, 0, 0, 1, 0, NULL, {NULL, NULL, NULL, NULL}};
 
 int ko_mpi_init(int *argc, char ***argv, char *err, size_t errlen)
 {
     int provided = 0;
+    /* Started by hand, not by a launcher (mpirun, srun): a process of
+     * its own, without MPI.  MPI_Init would make it a "singleton" and
+     * start an Open MPI daemon for it, a second at every start. */
+    static const char *const launched[] = {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK",
+                                           "PMI_RANK", "PMI_SIZE"};
+    int by_launcher = 0;
+    for (size_t i = 0; i < sizeof launched / sizeof launched[0]; i++)
+        by_launcher |= getenv(launched[i]) != NULL;
+    if (!by_launcher)
+        return KO_OK;
+    job.initialized = 1;
     if (MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided) !=
         MPI_SUCCESS) {
         snprintf(err, errlen, "MPI_Init_thread failed");
@@ -704,6 +716,7 @@ int ko_mpi_finish(int rc, const char *text)
         rc = job.rc;
     free(job.evaluated);
     job.evaluated = NULL;
-    MPI_Finalize();
+    if (job.initialized)
+        MPI_Finalize();
     return rc;
 }

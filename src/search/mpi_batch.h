@@ -29,8 +29,10 @@
 #include "kneeopt/problem.h"
 #include "kneeopt/search.h"
 
-/* MPI_Init_thread with MPI_THREAD_FUNNELED.  Returns KO_OK, or an error
- * with a message in err (the library gives less than funneled). */
+/* MPI_Init_thread with MPI_THREAD_FUNNELED when a launcher (mpirun,
+ * srun) started the process; else nothing (a job of one process without
+ * MPI).  Returns KO_OK, or an error with a message in err (the library
+ * gives less than funneled, or another library's MPI stubs answer). */
 int ko_mpi_init(int *argc, char ***argv, char *err, size_t errlen);
 
 /* This process's rank and the number of ranks (0 and 1 before init). */

@@ -182,10 +182,11 @@ static void killed_rank_then_resume_recomputes_nothing_logged(void **state)
     char a1[200];
     snprintf(a1, sizeof a1, "%s -q", args);
     single("whole", a1, whole, sizeof whole);
-    /* rank 2 dies (SIGKILL, as a node that crashes) before its 9th chunk:
-     * batches of 768 designs (3 ranks x 1 thread x 256), 12 chunks each,
-     * so in the third batch; mpirun then ends the job */
-    setenv("KNEEOPT_MPI_TEST_KILL", "2:8", 1);
+    /* rank 2 dies (SIGKILL, as a node that crashes) before its 17th
+     * chunk: batches of 768 designs (3 ranks x 1 thread x 256), 24 chunks
+     * each, a third of them rank 2's, so in the third batch; mpirun then
+     * ends the job */
+    setenv("KNEEOPT_MPI_TEST_KILL", "2:16", 1);
     char cmd[2048], mr[1024], errf[600];
     mpirun(mr, sizeof mr, 3);
     snprintf(dir, sizeof dir, "%s/killed", tmpdir);
