@@ -4,7 +4,12 @@
 # the scaling model of docs/mpi.md (kneeopt_bench_mpi).
 #   bench/bench_mpi.sh [BUILD_MPI_DIR/kneeopt] [--budget N] [--rounds N]
 # Rounds alternate 1 rank, 2 ranks (A/B interleaved on a shared machine);
-# the rate is run.json's rate_per_s (designs per second of the run).
+# the rate is run.json's rate_per_s (designs per second of the run).  On a
+# machine that other work shares (load above the cores) the wall rates
+# say little; the CPU seconds of the whole job (every rank, mpirun's
+# start-up included) show what the second rank costs: 2 x CPU(1) / CPU(2)
+# is the speedup two free cores would give when the ranks share the work
+# evenly (the designs each evaluated are in the `kneeopt: mpi:` line).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 EXE=${1:-build-mpi/kneeopt}
@@ -27,11 +32,18 @@ export OMPI_MCA_btl_vader_single_copy_mechanism=none
 OUT=$(mktemp -d)
 trap 'rm -rf "$OUT"' EXIT
 rate() { sed -n 's/.*"rate_per_s": \([0-9.eE+-]*\).*/\1/p' "$1/run.json"; }
+echo "load average: $(cut -d' ' -f1-3 /proc/loadavg) on $(nproc) cores"
+TIMEFORMAT='%R %U %S'
 for r in $(seq "$ROUNDS"); do
   for n in 1 2; do
-    "${MPIRUN[@]}" -n "$n" "$EXE" optimize problems/hinge_design.yaml \
-      -o "$OUT/n$n" --budget "$BUDGET" -j 1 --force --no-curves -q
-    echo "round $r: $n rank(s): $(rate "$OUT/n$n") designs/s"
+    # wall, user and system seconds of the job (all its ranks)
+    t=$( { time "${MPIRUN[@]}" -n "$n" "$EXE" optimize problems/hinge_design.yaml \
+      -o "$OUT/n$n" --budget "$BUDGET" -j 1 --force --no-curves -q ; } 2>&1 )
+    read -r wall user sys <<<"$t"
+    cpu=$(awk -v u="$user" -v s="$sys" 'BEGIN { print u + s }')
+    printf 'round %d: %d rank(s): %.0f designs/s (run.json), wall %.2f s, CPU %.2f s (%.0f designs per CPU-second)\n' \
+      "$r" "$n" "$(rate "$OUT/n$n")" "$wall" "$cpu" \
+      "$(awk -v b="$BUDGET" -v c="$cpu" 'BEGIN { print b / c }')"
   done
   cmp -s "$OUT/n1/evaluations.csv" "$OUT/n2/evaluations.csv" \
     && echo "round $r: evaluations.csv byte-identical on 1 and 2 ranks"

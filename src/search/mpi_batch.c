@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 #ifdef _OPENMP
@@ -70,6 +71,28 @@ static struct {
     uint64_t *evaluated; /* designs per rank (rank 0), then tasks */
     ko_eval_backend backend;
 } job = {0, 1, 0, 0, 0, 0, 0, 1, 0, NULL, {NULL, NULL, NULL, NULL}};
+
+/* MPI_Probe that sleeps while it waits.  Open MPI's blocking calls spin
+ * on the CPU: an idle worker (between batches) or rank 0 waiting for the
+ * last chunks would take a core from the ranks still evaluating, when
+ * ranks share cores.  Polls at once, then after sleeps of 20 us doubling
+ * to 1 ms: at most 1 ms late, against chunks of many milliseconds. */
+static void probe_wait(int source, int tag, MPI_Status *ms)
+{
+    long ns = 20000;
+    for (int spins = 0;; spins++) {
+        int flag = 0;
+        MPI_Iprobe(source, tag, MPI_COMM_WORLD, &flag, ms);
+        if (flag)
+            return;
+        if (spins < 50)
+            continue;
+        struct timespec ts = {0, ns};
+        nanosleep(&ts, NULL);
+        if (ns < 1000000)
+            ns *= 2;
+    }
+}
 
 int ko_mpi_init(int *argc, char ***argv, char *err, size_t errlen)
 {
@@ -288,7 +311,7 @@ static void take_result(dispatch *d)
 {
     MPI_Status ms;
     int bytes = 0;
-    MPI_Probe(MPI_ANY_SOURCE, TAG_RESULT, MPI_COMM_WORLD, &ms);
+    probe_wait(MPI_ANY_SOURCE, TAG_RESULT, &ms);
     MPI_Get_count(&ms, MPI_BYTE, &bytes);
     if ((size_t)bytes > d->in_len) {
         /* a worker of another build: refused by the meeting, cannot be */
@@ -461,7 +484,7 @@ static int mpi_tasks(void *ctx, size_t n, const void *const *in,
             continue;
         }
         if (!flag)
-            MPI_Probe(MPI_ANY_SOURCE, TAG_TASK_OUT, MPI_COMM_WORLD, &ms);
+            probe_wait(MPI_ANY_SOURCE, TAG_TASK_OUT, &ms);
         int bytes = 0;
         MPI_Get_count(&ms, MPI_BYTE, &bytes);
         char *b = malloc((size_t)bytes);
@@ -633,7 +656,7 @@ int ko_mpi_serve(const ko_problem *p, int threads, const ko_search_opts *so)
     for (;;) {
         MPI_Status ms;
         int bytes = 0;
-        MPI_Probe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &ms);
+        probe_wait(0, MPI_ANY_TAG, &ms);
         MPI_Get_count(&ms, MPI_BYTE, &bytes);
         if (ms.MPI_TAG == TAG_STOP) {
             MPI_Recv(&rc, 1, MPI_INT, 0, TAG_STOP, MPI_COMM_WORLD,
