@@ -170,9 +170,9 @@ static void fill_meet(meet_msg *m, int st, const char *msg,
 #ifdef _OPENMP
     m->threads = threads > 0 ? threads : omp_get_max_threads();
 #else
+    (void)threads;
     m->threads = 1;
 #endif
-    (void)threads;
     m->nvars = p && p->design ? p->design->nvars : 0;
     m->eval_size = (int)sizeof(ko_design_eval);
     m->hash = p ? p->hash : 0;
