@@ -4,6 +4,7 @@ project(kneeopt VERSION 0.1.0 LANGUAGES C)
 option(KNEEOPT_BUILD_TESTS "Build the CTest test suite" ON)
 option(KNEEOPT_BUILD_BENCH "Build the benchmarks in bench/ (needs libcminpack-dev)" ON)
 
+option(KNEEOPT_WITH_MPI "Spread searches over MPI ranks (Open MPI; docs/mpi.md)" OFF)
 option(KNEEOPT_FUZZ "Build the libFuzzer targets in tests/fuzz/ (clang only)" OFF)
 set(KNEEOPT_SANITIZE "" CACHE STRING
     "Sanitizers for every target: address,undefined or thread (empty: none)")
@@ -74,6 +75,9 @@ set(KNEEOPT_WARNINGS -Wall -Wextra -Wshadow -Wstrict-prototypes
 file(GLOB_RECURSE KNEEOPT_LIB_SOURCES CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/src/*.c)
 list(FILTER KNEEOPT_LIB_SOURCES EXCLUDE REGEX "/src/cli/")
+if(NOT KNEEOPT_WITH_MPI)
+  list(FILTER KNEEOPT_LIB_SOURCES EXCLUDE REGEX "/src/search/mpi_batch\\.c$")
+endif()
 configure_file(src/version.h.in ${PROJECT_BINARY_DIR}/generated/kneeopt/version.h)
 
 add_library(kneeopt ${KNEEOPT_LIB_SOURCES})
@@ -87,6 +91,16 @@ target_include_directories(kneeopt
   PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(kneeopt PRIVATE ${KNEEOPT_WARNINGS} -ffp-contract=off)
 target_compile_definitions(kneeopt PRIVATE _POSIX_C_SOURCE=200809L)
+if(KNEEOPT_WITH_MPI)
+  # Open MPI (libopenmpi-dev): the ranks of `mpirun -n N kneeopt optimize`.
+  # Linked first on purpose: Debian's sequential MUMPS (under Ipopt)
+  # exports stubs named MPI_Init, MPI_Comm_rank, MPI_Finalize and
+  # MPI_Wtime, and whichever library comes first in the link order gives
+  # the program its MPI_Comm_rank (with MUMPS first every rank is rank 0).
+  find_package(MPI REQUIRED COMPONENTS C)
+  target_link_libraries(kneeopt PUBLIC MPI::MPI_C)
+  target_compile_definitions(kneeopt PUBLIC KNEEOPT_WITH_MPI=1)
+endif()
 target_link_libraries(kneeopt PUBLIC OpenMP::OpenMP_C Threads::Threads PkgConfig::YAML m
                       PRIVATE NLopt::nlopt PkgConfig::IPOPT ZLIB::ZLIB PkgConfig::MATIO)
 
@@ -104,6 +118,7 @@ target_link_libraries(kneeopt_cli PUBLIC kneeopt::kneeopt)
 add_executable(kneeopt_exe src/cli/main.c)
 set_target_properties(kneeopt_exe PROPERTIES OUTPUT_NAME kneeopt)
 target_compile_options(kneeopt_exe PRIVATE ${KNEEOPT_WARNINGS})
+target_compile_definitions(kneeopt_exe PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(kneeopt_exe PRIVATE kneeopt_cli)
 
 # The generator of the synthetic simulator trials (tools/make_trials.c;
@@ -172,6 +187,22 @@ if(KNEEOPT_BUILD_TESTS)
            COMMAND bash ${PROJECT_SOURCE_DIR}/tests/fuzz/cli_contract.sh
                    $<TARGET_FILE:kneeopt_exe>)
   set_tests_properties(cli_contract PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+  if(KNEEOPT_WITH_MPI)
+    # mpirun against one process (tests/mpi/test_mpi.c; docs/mpi.md)
+    add_executable(test_mpi tests/mpi/test_mpi.c)
+    target_include_directories(test_mpi PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+    target_compile_options(test_mpi PRIVATE -ffp-contract=off)
+    target_compile_options(test_mpi PRIVATE -Wall -Wextra)
+    target_compile_definitions(test_mpi PRIVATE _POSIX_C_SOURCE=200809L
+      KO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      KO_KNEEOPT_EXE="$<TARGET_FILE:kneeopt_exe>"
+      KO_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+    add_dependencies(test_mpi kneeopt_exe)
+    target_link_libraries(test_mpi PRIVATE kneeopt_cli PkgConfig::CMOCKA)
+    add_test(NAME test_mpi COMMAND test_mpi)
+    set_tests_properties(test_mpi PROPERTIES TIMEOUT 300
+      ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=STDOUT;OMP_NUM_THREADS=1")
+  endif()
 endif()
 
 # ---------------------------------------------------------------- fuzz
@@ -203,6 +234,14 @@ if(KNEEOPT_BUILD_BENCH)
     target_compile_definitions(kneeopt_bench_fronts PRIVATE _POSIX_C_SOURCE=200809L
       KO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     target_link_libraries(kneeopt_bench_fronts PRIVATE kneeopt_cli)
+    if(KNEEOPT_WITH_MPI)
+      # the MPI scaling model's inputs (bench/bench_mpi.sh, docs/mpi.md)
+      add_executable(kneeopt_bench_mpi bench/bench_mpi.c)
+      target_compile_options(kneeopt_bench_mpi PRIVATE ${KNEEOPT_WARNINGS} -ffp-contract=off)
+      target_compile_definitions(kneeopt_bench_mpi PRIVATE _POSIX_C_SOURCE=200809L
+        KO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+      target_link_libraries(kneeopt_bench_mpi PRIVATE kneeopt_cli)
+    endif()
     add_executable(kneeopt_bench_readers bench/bench_readers.c)
     target_compile_options(kneeopt_bench_readers PRIVATE ${KNEEOPT_WARNINGS})
     target_compile_definitions(kneeopt_bench_readers PRIVATE _POSIX_C_SOURCE=200809L)

@@ -44,6 +44,52 @@ int ko_evaluator_run_smooth(ko_evaluator *e, const double *designs, size_t n,
                             ko_design_eval *results, double *vals,
                             size_t nval);
 
+/* As ko_evaluator_run_smooth, always in this process (what a backend
+ * uses for its own share of a batch). */
+int ko_evaluator_run_local(ko_evaluator *e, const double *designs, size_t n,
+                           ko_design_eval *results, double *vals,
+                           size_t nval);
+
+/*
+ * A backend that spreads an evaluator's batches over more processes (the
+ * MPI build's, src/search/mpi_batch.c).  run() must give what
+ * ko_evaluator_run_local would, slot for slot; local is the evaluator
+ * itself, for the backend's own share.  width() is the threads the
+ * backend evaluates with in all (a sampler sizes its batches by it).
+ */
+typedef struct ko_eval_backend {
+    int (*run)(void *ctx, ko_evaluator *local, const double *designs,
+               size_t n, ko_design_eval *results, double *vals, size_t nval);
+    int (*width)(void *ctx);
+    /* Optional: runs n independent tasks of the search's proposer (an
+     * optimizer's subproblems), task k given by in[k] (in_len[k] bytes),
+     * on whichever rank is free; each rank runs a task with its copy of
+     * the proposer (local(self, ...) on this one).  out[k] receives the
+     * task's output (malloc'd, out_len[k] bytes; the caller frees it).
+     * Returns KO_OK or the first failing task's status. */
+    int (*tasks)(void *ctx, size_t n, const void *const *in,
+                 const size_t *in_len, void **out, size_t *out_len,
+                 int (*local)(void *self, const void *in, size_t in_len,
+                              void **out, size_t *out_len),
+                 void *self);
+    void *ctx;
+} ko_eval_backend;
+
+/* Routes e's batches through backend b (copied; NULL: this process). */
+void ko_evaluator_set_backend(ko_evaluator *e, const ko_eval_backend *b);
+
+/* Runs tasks through e's backend (see ko_eval_backend.tasks); KO_ERR_ARG
+ * when e has no backend that runs tasks (the caller runs them itself). */
+int ko_evaluator_tasks(ko_evaluator *e, size_t n, const void *const *in,
+                       const size_t *in_len, void **out, size_t *out_len,
+                       int (*local)(void *self, const void *in, size_t in_len,
+                                    void **out, size_t *out_len),
+                       void *self);
+
+/* Threads evaluating a batch in all: the backend's width, else
+ * ko_evaluator_nthreads. */
+int ko_evaluator_width(const ko_evaluator *e);
+
 /* Progress of a search, reported after each batch. */
 typedef struct ko_search_progress {
         uint64_t done, total; /* designs evaluated (incl. resumed), planned */
@@ -116,6 +162,9 @@ typedef struct ko_search_opts {
     ko_search_plot_fn plot_front; /* draws front.svg (two or more
                                      objectives); NULL = no front.svg */
     void *plot_ctx;
+    const ko_eval_backend *backend; /* NULL: evaluate in this process;
+                                       else every batch goes through it
+                                       (the MPI build's ranks) */
 } ko_search_opts;
 
 typedef struct ko_search_result {
