@@ -377,6 +377,33 @@ static void rig_frame_without_extension_moment_fails(void **state)
     ko_problem_destroy(p);
 }
 
+/* ko_load_fq at the ends of the rig's range: a straight leg needs no
+ * quadriceps force whatever the moment arm (the rig's moment is exactly
+ * 0: sin(0) = 0), hyperextension is refused (a negative moment would
+ * need a pushing quadriceps), and a frame with a moment to hold but no
+ * extending moment arm cannot be balanced. */
+static void rig_fq_at_zero_and_negative_flexion(void **state)
+{
+    (void)state;
+    ko_load ld = {.mode = KO_LOAD_RIG,
+                  .rig = {.load = 200, .thigh = 42, .shank = 40}};
+    double fq = NAN;
+    assert_int_equal(ko_load_fq(&ld, 0.0, 5.0, &fq), KO_OK);
+    assert_true(fq == 0.0);
+    fq = NAN;
+    assert_int_equal(ko_load_fq(&ld, 0.0, -0.5, &fq), KO_OK);
+    assert_true(fq == 0.0);
+    assert_int_equal(ko_load_fq(&ld, 0.0, NAN, &fq), 1);
+    assert_int_equal(ko_load_fq(&ld, -5.0, 5.0, &fq), KO_ERR_RANGE);
+    assert_int_equal(ko_load_fq(&ld, 30.0, -0.5, &fq), 1);
+    assert_int_equal(ko_load_fq(&ld, 30.0, 0.0, &fq), 1);
+    /* 30 deg, hip above the ankle: W Lt Ls sin / sqrt(Lt^2 + Ls^2 + 2 Lt
+     * Ls cos), by hand: 200*42*40*0.5 / sqrt(1764+1600+3360*cos30) */
+    assert_int_equal(ko_load_fq(&ld, 30.0, 5.0, &fq), KO_OK);
+    const double want = 168000.0 / sqrt(3364.0 + 3360.0 * sqrt(3.0) / 2.0) / 5.0;
+    assert_true(fabs(fq - want) <= 1e-14 * want);
+}
+
 /* --set load.*: the rig is linear in its load, so twice the load is
  * twice every force; the geometry keys change the moment as the closed
  * form says. */
@@ -493,6 +520,13 @@ static void bad_load_sections_are_refused(void **state)
         {"load: {mode: rig, rig: {load: 1, thigh: 40, shank: 40}}\n"
          "study: {vary: [{key: quadriceps.force, values: [500, 1000]}]}\n",
          "quadriceps.force is not the load"},
+        /* hyperextension: the rig's moment is negative, and so would be
+         * the quadriceps force (the sweep gave Fq = -70 N, Fr = -17 N at
+         * -5 deg, converged, before this was refused) */
+        {"flexion: {start: -10, stop: 20, step: 5}\n"
+         "load: {mode: rig, rig: {load: 200, thigh: 42, shank: 40}}\n",
+         "flexion.start: -10 deg: under load.mode rig the flexion must be "
+         ">= 0"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         char yaml[1024], err[1024] = "";
@@ -583,6 +617,7 @@ int main(void)
         cmocka_unit_test(rig_balances_the_external_moment_at_every_frame),
         cmocka_unit_test(rig_frames_equal_direct_solves_at_their_load),
         cmocka_unit_test(rig_frame_without_extension_moment_fails),
+        cmocka_unit_test(rig_fq_at_zero_and_negative_flexion),
         cmocka_unit_test(rig_keys_can_be_set_from_the_command_line),
         cmocka_unit_test(bad_load_tables_exit_2_naming_file_and_line),
         cmocka_unit_test(bad_load_sections_are_refused),

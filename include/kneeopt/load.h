@@ -104,9 +104,12 @@ typedef struct ko_load {
 /*
  * The quadriceps force (N) of a frame at flexion theta (deg) whose
  * effective quadriceps moment arm is ma_eff (cm; used by the rig only).
- * Returns KO_OK; KO_ERR_RANGE outside a table or the rig's reach;
- * 1 when the rig cannot be balanced: ma_eff is not > 0 (the quadriceps
- * would not extend the knee) or not finite.
+ * Returns KO_OK; KO_ERR_RANGE outside a table or the rig's reach, or
+ * when the rig's moment is negative (theta < 0: the load extends the
+ * knee, which no pulling quadriceps balances); 1 when the rig cannot be
+ * balanced: ma_eff is not finite, or not > 0 (the quadriceps would not
+ * extend the knee) at a frame with a moment to hold.  At theta = 0 the
+ * rig's moment is 0 and so is Fq, whatever ma_eff.
  */
 int ko_load_fq(const ko_load *ld, double theta, double ma_eff, double *fq);
 

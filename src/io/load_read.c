@@ -359,6 +359,16 @@ int ko_ld_load_check(loader *L, ko_problem *p)
                                  ld->path, t->theta[0], t->theta[t->n - 1], a,
                                  b);
     }
+    if (ld->mode == KO_LOAD_RIG && a < 0.0)
+        /* sin(theta) < 0: the rig's load would extend the knee, and the
+         * quadriceps (Fq >= 0) cannot hold that */
+        return ko_ld_fail_at(L, ko_ynode_get(L->root, "flexion.start"),
+                             "flexion.start", KO_ERR_RANGE,
+                             "%g deg: under load.mode rig the flexion must "
+                             "be >= 0 (in hyperextension the rig's load "
+                             "extends the knee, which no quadriceps force "
+                             "balances)",
+                             a);
     if (ld->mode == KO_LOAD_RIG)
         for (size_t k = 0; k < p->nframes; k++) {
             double m;

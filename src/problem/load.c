@@ -146,7 +146,18 @@ int ko_load_fq(const ko_load *ld, double theta, double ma_eff, double *fq)
          * patellar ligament; about the hinge the ligament's moment
          * Fpl * ma_pl = Fq * ma_eff (ma_eff's definition, thesis sec. 3.2)
          * must equal the rig's flexion moment. */
-        if (!(ma_eff > 0.0) || !isfinite(ma_eff))
+        /* theta < 0: the load extends the knee, and no quadriceps force
+         * (>= 0, it pulls) balances that; the problem file is refused
+         * for it (ko_ld_load_check), this guards the API */
+        if (m < 0.0)
+            return KO_ERR_RANGE;
+        if (!isfinite(ma_eff))
+            return 1;
+        if (m == 0.0) { /* a straight leg: no load to hold, whatever ma_eff */
+            *fq = 0.0;
+            return KO_OK;
+        }
+        if (!(ma_eff > 0.0))
             return 1;
         *fq = m / ma_eff;
         return isfinite(*fq) ? KO_OK : 1;
