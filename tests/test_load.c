@@ -472,6 +472,8 @@ static void bad_load_tables_exit_2_naming_file_and_line(void **state)
         {"theta (deg),Fq (N)\n0,100\n90\n", "bad8.csv:3:", "the header has"},
         {"theta (deg),Fq (N)\n10,100\n90,200\n", "bad9.csv",
          "covers flexion 10 to 90"},
+        {"theta (deg),Fq (kN)\n0,100\n90,1e10\n", "bad10.csv:3:",
+         "expected at most 1e+12 N"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         char name[32], yaml[512];

@@ -196,6 +196,11 @@ static int read_table(loader *L, ko_problem *p, const ko_ynode *n,
                  v[0], th[nrows - 1]);
         if (v[1] < 0.0)
             FAIL(KO_ERR_RANGE, "Fq = %g N; expected a force >= 0", v[1]);
+        /* the bound of quadriceps.force: beyond it the scaled forces
+         * approach overflow (1e308 N gave Fpl = 1.04e308 N) */
+        if (v[1] > KO_FQ_MAX)
+            FAIL(KO_ERR_RANGE, "Fq = %g N; expected at most %g N", v[1],
+                 KO_FQ_MAX);
         if (nrows == cap) {
             size_t nc = cap ? 2 * cap : 256;
             double *a = realloc(th, nc * sizeof *a);
