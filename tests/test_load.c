@@ -440,6 +440,41 @@ static void rig_keys_can_be_set_from_the_command_line(void **state)
     assert_null(b);
     assert_non_null(strstr(err, "--set quadriceps.force: not the load"));
     b = NULL;
+    /* the mode switched on the command line: the file's rig is left
+     * unused (before, "load.rig: read only under load.mode: rig" refused
+     * it, so a rig problem could not be run at constant load), and the
+     * problem is the constant-load one at the base's quadriceps.force */
+    const char *mc[2] = {"load.mode=constant", "load.rig.load=5"};
+    assert_int_equal(ko_problem_load(path, mc, 1, &b, err, sizeof err),
+                     KO_OK);
+    assert_int_equal(b->load.mode, KO_LOAD_CONSTANT);
+    ko_problem *c = NULL;
+    const char *cpath = tmp_path("rig3_constant.yaml");
+    write_file(cpath, "base: " KO_SOURCE_DIR "/problems/hinged_thesis.yaml\n"
+                      "flexion: {start: 0, stop: 90, step: 1}\n");
+    assert_int_equal(ko_problem_load(cpath, NULL, 0, &c, err, sizeof err),
+                     KO_OK);
+    assert_true(b->fq == c->fq);
+    assert_true(b->hash == c->hash);
+    const uint64_t chash = c->hash;
+    ko_problem_destroy(c);
+    ko_problem_destroy(b);
+    b = NULL;
+    /* ... but a rig key asked for with it would be ignored: refused */
+    assert_int_equal(ko_problem_load(path, mc, 2, &b, err, sizeof err),
+                     KO_ERR_INPUT);
+    assert_non_null(strstr(err, "read only under load.mode: rig"));
+    /* a file whose base has the rig chooses another mode the same way */
+    const char *child = tmp_path("rig3_child.yaml");
+    char text[600];
+    snprintf(text, sizeof text, "base: %s\nload: {mode: constant}\n", path);
+    write_file(child, text);
+    assert_int_equal(ko_problem_load(child, NULL, 0, &b, err, sizeof err),
+                     KO_OK);
+    assert_int_equal(b->load.mode, KO_LOAD_CONSTANT);
+    assert_true(b->hash == chash);
+    ko_problem_destroy(b);
+    b = NULL;
     ko_problem_destroy(a);
     ko_problem_destroy(b);
 }

@@ -248,12 +248,41 @@ done:
     return st;
 }
 
-/* A key of `load` that only one mode reads, given under another. */
+/* 1 when n or a node under it was given by --set. */
+static int from_set(const ko_ynode *n)
+{
+    if (n->line == 0)
+        return 1;
+    for (size_t i = 0; i < n->n; i++)
+        if (from_set(n->items[i]))
+            return 1;
+    return 0;
+}
+
+static void use_all(ko_ynode *n)
+{
+    n->used = 1;
+    for (size_t i = 0; i < n->n; i++)
+        use_all(n->items[i]);
+}
+
+/* A key of `load` that only one mode reads, given under another.  It
+ * contradicts the mode when both stand in one file, or when it is asked
+ * for on the command line (it would be ignored): refused.  When a later
+ * layer chose the mode (--set load.mode=constant on a rig problem, or a
+ * file whose base has a rig), the other mode's keys are left unused, as
+ * a base file's quadriceps.force is under the rig. */
 static int only_under(loader *L, const char *key, const char *mode)
 {
-    const ko_ynode *n = ko_ynode_get(L->root, key);
+    ko_ynode *n = ko_ynode_get(L->root, key);
     if (!n)
         return KO_OK;
+    const ko_ynode *mn = ko_ynode_get(L->root, "load.mode");
+    if (mn && !from_set(n) &&
+        (mn->line == 0 || strcmp(mn->file, n->file) != 0)) {
+        use_all(n);
+        return KO_OK;
+    }
     return ko_ld_fail_at(L, n, key, KO_ERR_INPUT,
                          "read only under load.mode: %s (the mode here is "
                          "%s)",

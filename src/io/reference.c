@@ -88,15 +88,20 @@ static const key_row load_rows[] = {
      "measured and rig, quadriceps.force is not the load (it may stay in "
      "a base file, unused; it may not be varied or given with --set) and "
      "no objective may be per_fq; the frames' forces are the solved ones scaled, no new "
-     "solve; hinged and natural models"},
+     "solve; hinged and natural models.  Another mode's keys (load.table, "
+     "load.rig) are refused beside the mode in one file or with --set; "
+     "when --set load.mode or a file over a base chooses the mode, the "
+     "base's other keys are unused"},
     {"load.table", "", "with measured",
      "a CSV file (path relative to the problem file): a header naming "
      "the columns with units, `theta (deg)` (or `flexion`; deg or rad) "
      "and `Fq (N)` (N or kN), other columns ignored, then rows with "
-     "flexion strictly increasing and Fq >= 0; linear between rows, and "
-     "the table must cover the flexion range"},
+     "flexion strictly increasing and Fq from 0 to 1e12 N; linear "
+     "between rows, and the table must cover the flexion range"},
     {"load.rig.load", "N", "with rig",
-     "vertical load pushing the hip towards the ankle (> 0)"},
+     "vertical load pushing the hip towards the ankle (> 0); the rig "
+     "needs flexion.start >= 0 (in hyperextension its load extends the "
+     "knee) and gives Fq = 0 at 0 deg"},
     {"load.rig.thigh", "cm", "with rig",
      "hip centre to knee centre (> 0)"},
     {"load.rig.shank", "cm", "with rig",
