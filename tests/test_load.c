@@ -12,7 +12,9 @@
  *     (not the closed form of ko_rig_moment), the moment the model's
  *     patellar ligament makes about the hinge from the solved state and
  *     the attachment points (not the model's ma_pl output); both are
- *     rounding-level apart when the scaling is right;
+ *     rounding-level apart when the scaling is right; the statics'
+ *     moment is checked against a second principle, virtual work on the
+ *     hip's height (a central difference: 1e-7, worst seen 7e-10);
  *   - a frame under the rig solved directly at its Fq by Newton against
  *     the scaled frame: both satisfy max |w_i F_i| <= 1e-9 (the solver
  *     tolerance) with residual weights of 1 to 5000 on rows whose
@@ -228,6 +230,29 @@ static double rig_moment_by_statics(double W, double lt, double ls, double e,
     return fabs(r[0] * Fa[1] - r[1] * Fa[0]);
 }
 
+/* The rig's moment by virtual work, a second principle beside the
+ * statics above: the rig is one degree of freedom, and when the knee
+ * flexes by d(theta) the load W (down) does work W * (-dy_H), which the
+ * knee's flexion moment takes: M = -W dy_H / d(theta) (theta in rad).
+ * y_H from explicit coordinates (thigh and shank as vectors, hip and
+ * ankle apart by |H - A|, the hip on its guide e from the ankle), its
+ * derivative by a central difference with h = 1e-3 deg: truncation
+ * h^2 y''' / (6 y') about 1e-11 relative, rounding about 1e-16 y_H / (h
+ * y') <= 1e-9 from 1 deg on; asserted at 1e-7. */
+static double rig_moment_by_virtual_work(double W, double lt, double ls,
+                                         double e, double theta)
+{
+    double y[2];
+    const double h = 1e-3;
+    for (int i = 0; i < 2; i++) {
+        const double t = (theta + (i ? h : -h)) * DEG;
+        const double Hl[2] = {-lt * sin(t), lt * cos(t)}, Al[2] = {0, -ls};
+        const double ha = hypot(Hl[0] - Al[0], Hl[1] - Al[1]);
+        y[i] = sqrt(ha * ha - e * e);
+    }
+    return -W * (y[1] - y[0]) / (2.0 * h * DEG);
+}
+
 /* The patellar ligament's moment about the hinge from a hinged state:
  * Fpl times the hinge's distance from the ligament's line, its ends the
  * insertion on the tibia and the origin on the patella (patellar frame
@@ -254,7 +279,7 @@ static void rig_balances_the_external_moment_at_every_frame(void **state)
     ko_sweep_stats st;
     ko_frame *fr = sweep(p, &st);
     assert_int_equal((int)st.nconverged, (int)p->nframes);
-    double worst = 0.0;
+    double worst = 0.0, worst_vw = 0.0;
     for (size_t k = 0; k < p->nframes; k++) {
         double ext = rig_moment_by_statics(250, 42, 38, 6, p->theta[k]);
         double in = ligament_moment(hp, fr[k].x);
@@ -268,14 +293,18 @@ static void rig_balances_the_external_moment_at_every_frame(void **state)
         double rel = fabs(in - ext) / ext;
         worst = fmax(worst, rel);
         assert_true(rel <= 1e-9);
+        /* virtual work says the same */
+        double vw = rig_moment_by_virtual_work(250, 42, 38, 6, p->theta[k]);
+        worst_vw = fmax(worst_vw, fabs(vw - ext) / ext);
+        assert_true(fabs(vw - ext) <= 1e-7 * ext);
         /* and the closed form agrees with the statics */
         double m;
         assert_int_equal(ko_rig_moment(&p->load.rig, p->theta[k], &m), KO_OK);
         assert_true(fabs(m - ext) <= 1e-12 * ext);
     }
     print_message("rig balance: worst relative difference %.2e over %zu "
-                  "frames\n",
-                  worst, p->nframes);
+                  "frames; statics against virtual work %.2e\n",
+                  worst, p->nframes, worst_vw);
     free(fr);
     ko_problem_destroy(p);
 }
