@@ -93,7 +93,8 @@ static const key_row load_rows[] = {
      "when --set load.mode or a file over a base chooses the mode, the "
      "base's other keys are unused"},
     {"load.table", "", "with measured",
-     "a CSV file (path relative to the problem file): a header naming "
+     "a CSV file (path relative to the problem file; with --set, to the "
+     "working directory): a header naming "
      "the columns with units, `theta (deg)` (or `flexion`; deg or rad) "
      "and `Fq (N)` (N or kN), other columns ignored, then rows with "
      "flexion strictly increasing and Fq from 0 to 1e12 N; linear "
