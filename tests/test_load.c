@@ -538,6 +538,11 @@ static void bad_load_tables_exit_2_naming_file_and_line(void **state)
          "covers flexion 10 to 90"},
         {"theta (deg),Fq (kN)\n0,100\n90,1e10\n", "bad10.csv:3:",
          "expected at most 1e+12 N"},
+        /* short of 90 deg by 1.5e-6 deg (1.5707963 rad = 89.99999846 deg): the message shows it (at 6 digits
+         * it read "covers flexion 0 to 90 deg; the sweep runs from 0 to
+         * 90 deg") */
+        {"theta (rad),Fq (N)\n0,100\n1.5707963,200\n", "bad11.csv",
+         "covers flexion 0 to 89.99999846"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         char name[32], yaml[512];

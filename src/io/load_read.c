@@ -387,9 +387,10 @@ int ko_ld_load_check(loader *L, ko_problem *p)
             return ko_ld_fail_at(L, ko_ynode_get(L->root, "load.table"),
                                  "load.table",
                                  KO_ERR_RANGE,
-                                 "%s covers flexion %g to %g deg; the sweep "
-                                 "runs from %g to %g deg (no extrapolation: "
-                                 "narrow flexion.* or extend the table)",
+                                 "%s covers flexion %.12g to %.12g deg; the "
+                                 "sweep runs from %.12g to %.12g deg (no "
+                                 "extrapolation: narrow flexion.* or extend "
+                                 "the table)",
                                  ld->path, t->theta[0], t->theta[t->n - 1], a,
                                  b);
     }
