@@ -12,7 +12,9 @@
  *     (not the closed form of ko_rig_moment), the moment the model's
  *     patellar ligament makes about the hinge from the solved state and
  *     the attachment points (not the model's ma_pl output); both are
- *     rounding-level apart when the scaling is right;
+ *     rounding-level apart when the scaling is right; the statics'
+ *     moment is checked against a second principle, virtual work on the
+ *     hip's height (a central difference: 1e-7, worst seen 7e-10);
  *   - a frame under the rig solved directly at its Fq by Newton against
  *     the scaled frame: both satisfy max |w_i F_i| <= 1e-9 (the solver
  *     tolerance) with residual weights of 1 to 5000 on rows whose
@@ -228,6 +230,29 @@ static double rig_moment_by_statics(double W, double lt, double ls, double e,
     return fabs(r[0] * Fa[1] - r[1] * Fa[0]);
 }
 
+/* The rig's moment by virtual work, a second principle beside the
+ * statics above: the rig is one degree of freedom, and when the knee
+ * flexes by d(theta) the load W (down) does work W * (-dy_H), which the
+ * knee's flexion moment takes: M = -W dy_H / d(theta) (theta in rad).
+ * y_H from explicit coordinates (thigh and shank as vectors, hip and
+ * ankle apart by |H - A|, the hip on its guide e from the ankle), its
+ * derivative by a central difference with h = 1e-3 deg: truncation
+ * h^2 y''' / (6 y') about 1e-11 relative, rounding about 1e-16 y_H / (h
+ * y') <= 1e-9 from 1 deg on; asserted at 1e-7. */
+static double rig_moment_by_virtual_work(double W, double lt, double ls,
+                                         double e, double theta)
+{
+    double y[2];
+    const double h = 1e-3;
+    for (int i = 0; i < 2; i++) {
+        const double t = (theta + (i ? h : -h)) * DEG;
+        const double Hl[2] = {-lt * sin(t), lt * cos(t)}, Al[2] = {0, -ls};
+        const double ha = hypot(Hl[0] - Al[0], Hl[1] - Al[1]);
+        y[i] = sqrt(ha * ha - e * e);
+    }
+    return -W * (y[1] - y[0]) / (2.0 * h * DEG);
+}
+
 /* The patellar ligament's moment about the hinge from a hinged state:
  * Fpl times the hinge's distance from the ligament's line, its ends the
  * insertion on the tibia and the origin on the patella (patellar frame
@@ -254,7 +279,7 @@ static void rig_balances_the_external_moment_at_every_frame(void **state)
     ko_sweep_stats st;
     ko_frame *fr = sweep(p, &st);
     assert_int_equal((int)st.nconverged, (int)p->nframes);
-    double worst = 0.0;
+    double worst = 0.0, worst_vw = 0.0;
     for (size_t k = 0; k < p->nframes; k++) {
         double ext = rig_moment_by_statics(250, 42, 38, 6, p->theta[k]);
         double in = ligament_moment(hp, fr[k].x);
@@ -268,14 +293,18 @@ static void rig_balances_the_external_moment_at_every_frame(void **state)
         double rel = fabs(in - ext) / ext;
         worst = fmax(worst, rel);
         assert_true(rel <= 1e-9);
+        /* virtual work says the same */
+        double vw = rig_moment_by_virtual_work(250, 42, 38, 6, p->theta[k]);
+        worst_vw = fmax(worst_vw, fabs(vw - ext) / ext);
+        assert_true(fabs(vw - ext) <= 1e-7 * ext);
         /* and the closed form agrees with the statics */
         double m;
         assert_int_equal(ko_rig_moment(&p->load.rig, p->theta[k], &m), KO_OK);
         assert_true(fabs(m - ext) <= 1e-12 * ext);
     }
     print_message("rig balance: worst relative difference %.2e over %zu "
-                  "frames\n",
-                  worst, p->nframes);
+                  "frames; statics against virtual work %.2e\n",
+                  worst, p->nframes, worst_vw);
     free(fr);
     ko_problem_destroy(p);
 }
@@ -377,6 +406,33 @@ static void rig_frame_without_extension_moment_fails(void **state)
     ko_problem_destroy(p);
 }
 
+/* ko_load_fq at the ends of the rig's range: a straight leg needs no
+ * quadriceps force whatever the moment arm (the rig's moment is exactly
+ * 0: sin(0) = 0), hyperextension is refused (a negative moment would
+ * need a pushing quadriceps), and a frame with a moment to hold but no
+ * extending moment arm cannot be balanced. */
+static void rig_fq_at_zero_and_negative_flexion(void **state)
+{
+    (void)state;
+    ko_load ld = {.mode = KO_LOAD_RIG,
+                  .rig = {.load = 200, .thigh = 42, .shank = 40}};
+    double fq = NAN;
+    assert_int_equal(ko_load_fq(&ld, 0.0, 5.0, &fq), KO_OK);
+    assert_true(fq == 0.0);
+    fq = NAN;
+    assert_int_equal(ko_load_fq(&ld, 0.0, -0.5, &fq), KO_OK);
+    assert_true(fq == 0.0);
+    assert_int_equal(ko_load_fq(&ld, 0.0, NAN, &fq), 1);
+    assert_int_equal(ko_load_fq(&ld, -5.0, 5.0, &fq), KO_ERR_RANGE);
+    assert_int_equal(ko_load_fq(&ld, 30.0, -0.5, &fq), 1);
+    assert_int_equal(ko_load_fq(&ld, 30.0, 0.0, &fq), 1);
+    /* 30 deg, hip above the ankle: W Lt Ls sin / sqrt(Lt^2 + Ls^2 + 2 Lt
+     * Ls cos), by hand: 200*42*40*0.5 / sqrt(1764+1600+3360*cos30) */
+    assert_int_equal(ko_load_fq(&ld, 30.0, 5.0, &fq), KO_OK);
+    const double want = 168000.0 / sqrt(3364.0 + 3360.0 * sqrt(3.0) / 2.0) / 5.0;
+    assert_true(fabs(fq - want) <= 1e-14 * want);
+}
+
 /* --set load.*: the rig is linear in its load, so twice the load is
  * twice every force; the geometry keys change the moment as the closed
  * form says. */
@@ -413,6 +469,41 @@ static void rig_keys_can_be_set_from_the_command_line(void **state)
     assert_null(b);
     assert_non_null(strstr(err, "--set quadriceps.force: not the load"));
     b = NULL;
+    /* the mode switched on the command line: the file's rig is left
+     * unused (before, "load.rig: read only under load.mode: rig" refused
+     * it, so a rig problem could not be run at constant load), and the
+     * problem is the constant-load one at the base's quadriceps.force */
+    const char *mc[2] = {"load.mode=constant", "load.rig.load=5"};
+    assert_int_equal(ko_problem_load(path, mc, 1, &b, err, sizeof err),
+                     KO_OK);
+    assert_int_equal(b->load.mode, KO_LOAD_CONSTANT);
+    ko_problem *c = NULL;
+    const char *cpath = tmp_path("rig3_constant.yaml");
+    write_file(cpath, "base: " KO_SOURCE_DIR "/problems/hinged_thesis.yaml\n"
+                      "flexion: {start: 0, stop: 90, step: 1}\n");
+    assert_int_equal(ko_problem_load(cpath, NULL, 0, &c, err, sizeof err),
+                     KO_OK);
+    assert_true(b->fq == c->fq);
+    assert_true(b->hash == c->hash);
+    const uint64_t chash = c->hash;
+    ko_problem_destroy(c);
+    ko_problem_destroy(b);
+    b = NULL;
+    /* ... but a rig key asked for with it would be ignored: refused */
+    assert_int_equal(ko_problem_load(path, mc, 2, &b, err, sizeof err),
+                     KO_ERR_INPUT);
+    assert_non_null(strstr(err, "read only under load.mode: rig"));
+    /* a file whose base has the rig chooses another mode the same way */
+    const char *child = tmp_path("rig3_child.yaml");
+    char text[600];
+    snprintf(text, sizeof text, "base: %s\nload: {mode: constant}\n", path);
+    write_file(child, text);
+    assert_int_equal(ko_problem_load(child, NULL, 0, &b, err, sizeof err),
+                     KO_OK);
+    assert_int_equal(b->load.mode, KO_LOAD_CONSTANT);
+    assert_true(b->hash == chash);
+    ko_problem_destroy(b);
+    b = NULL;
     ko_problem_destroy(a);
     ko_problem_destroy(b);
 }
@@ -445,6 +536,13 @@ static void bad_load_tables_exit_2_naming_file_and_line(void **state)
         {"theta (deg),Fq (N)\n0,100\n90\n", "bad8.csv:3:", "the header has"},
         {"theta (deg),Fq (N)\n10,100\n90,200\n", "bad9.csv",
          "covers flexion 10 to 90"},
+        {"theta (deg),Fq (kN)\n0,100\n90,1e10\n", "bad10.csv:3:",
+         "expected at most 1e+12 N"},
+        /* short of 90 deg by 1.5e-6 deg (1.5707963 rad = 89.99999846 deg): the message shows it (at 6 digits
+         * it read "covers flexion 0 to 90 deg; the sweep runs from 0 to
+         * 90 deg") */
+        {"theta (rad),Fq (N)\n0,100\n1.5707963,200\n", "bad11.csv",
+         "covers flexion 0 to 89.99999846"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         char name[32], yaml[512];
@@ -493,6 +591,13 @@ static void bad_load_sections_are_refused(void **state)
         {"load: {mode: rig, rig: {load: 1, thigh: 40, shank: 40}}\n"
          "study: {vary: [{key: quadriceps.force, values: [500, 1000]}]}\n",
          "quadriceps.force is not the load"},
+        /* hyperextension: the rig's moment is negative, and so would be
+         * the quadriceps force (the sweep gave Fq = -70 N, Fr = -17 N at
+         * -5 deg, converged, before this was refused) */
+        {"flexion: {start: -10, stop: 20, step: 5}\n"
+         "load: {mode: rig, rig: {load: 200, thigh: 42, shank: 40}}\n",
+         "flexion.start: -10 deg: under load.mode rig the flexion must be "
+         ">= 0"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         char yaml[1024], err[1024] = "";
@@ -583,6 +688,7 @@ int main(void)
         cmocka_unit_test(rig_balances_the_external_moment_at_every_frame),
         cmocka_unit_test(rig_frames_equal_direct_solves_at_their_load),
         cmocka_unit_test(rig_frame_without_extension_moment_fails),
+        cmocka_unit_test(rig_fq_at_zero_and_negative_flexion),
         cmocka_unit_test(rig_keys_can_be_set_from_the_command_line),
         cmocka_unit_test(bad_load_tables_exit_2_naming_file_and_line),
         cmocka_unit_test(bad_load_sections_are_refused),

@@ -196,6 +196,11 @@ static int read_table(loader *L, ko_problem *p, const ko_ynode *n,
                  v[0], th[nrows - 1]);
         if (v[1] < 0.0)
             FAIL(KO_ERR_RANGE, "Fq = %g N; expected a force >= 0", v[1]);
+        /* the bound of quadriceps.force: beyond it the scaled forces
+         * approach overflow (1e308 N gave Fpl = 1.04e308 N) */
+        if (v[1] > KO_FQ_MAX)
+            FAIL(KO_ERR_RANGE, "Fq = %g N; expected at most %g N", v[1],
+                 KO_FQ_MAX);
         if (nrows == cap) {
             size_t nc = cap ? 2 * cap : 256;
             double *a = realloc(th, nc * sizeof *a);
@@ -243,12 +248,41 @@ done:
     return st;
 }
 
-/* A key of `load` that only one mode reads, given under another. */
+/* 1 when n or a node under it was given by --set. */
+static int from_set(const ko_ynode *n)
+{
+    if (n->line == 0)
+        return 1;
+    for (size_t i = 0; i < n->n; i++)
+        if (from_set(n->items[i]))
+            return 1;
+    return 0;
+}
+
+static void use_all(ko_ynode *n)
+{
+    n->used = 1;
+    for (size_t i = 0; i < n->n; i++)
+        use_all(n->items[i]);
+}
+
+/* A key of `load` that only one mode reads, given under another.  It
+ * contradicts the mode when both stand in one file, or when it is asked
+ * for on the command line (it would be ignored): refused.  When a later
+ * layer chose the mode (--set load.mode=constant on a rig problem, or a
+ * file whose base has a rig), the other mode's keys are left unused, as
+ * a base file's quadriceps.force is under the rig. */
 static int only_under(loader *L, const char *key, const char *mode)
 {
-    const ko_ynode *n = ko_ynode_get(L->root, key);
+    ko_ynode *n = ko_ynode_get(L->root, key);
     if (!n)
         return KO_OK;
+    const ko_ynode *mn = ko_ynode_get(L->root, "load.mode");
+    if (mn && !from_set(n) &&
+        (mn->line == 0 || strcmp(mn->file, n->file) != 0)) {
+        use_all(n);
+        return KO_OK;
+    }
     return ko_ld_fail_at(L, n, key, KO_ERR_INPUT,
                          "read only under load.mode: %s (the mode here is "
                          "%s)",
@@ -353,12 +387,23 @@ int ko_ld_load_check(loader *L, ko_problem *p)
             return ko_ld_fail_at(L, ko_ynode_get(L->root, "load.table"),
                                  "load.table",
                                  KO_ERR_RANGE,
-                                 "%s covers flexion %g to %g deg; the sweep "
-                                 "runs from %g to %g deg (no extrapolation: "
-                                 "narrow flexion.* or extend the table)",
+                                 "%s covers flexion %.12g to %.12g deg; the "
+                                 "sweep runs from %.12g to %.12g deg (no "
+                                 "extrapolation: narrow flexion.* or extend "
+                                 "the table)",
                                  ld->path, t->theta[0], t->theta[t->n - 1], a,
                                  b);
     }
+    if (ld->mode == KO_LOAD_RIG && a < 0.0)
+        /* sin(theta) < 0: the rig's load would extend the knee, and the
+         * quadriceps (Fq >= 0) cannot hold that */
+        return ko_ld_fail_at(L, ko_ynode_get(L->root, "flexion.start"),
+                             "flexion.start", KO_ERR_RANGE,
+                             "%g deg: under load.mode rig the flexion must "
+                             "be >= 0 (in hyperextension the rig's load "
+                             "extends the knee, which no quadriceps force "
+                             "balances)",
+                             a);
     if (ld->mode == KO_LOAD_RIG)
         for (size_t k = 0; k < p->nframes; k++) {
             double m;
