@@ -72,12 +72,26 @@ static void predict(int nx, const history *h, double theta, const double *lb,
                 m = h->n;
             const state *q = &h->s[h->n - m];
             double L[KO_HIST];
-            for (int i = 0; i < m; i++) {
-                L[i] = 1.0;
-                for (int j = 0; j < m; j++)
-                    if (j != i)
-                        L[i] *=
-                            (theta - q[j].theta) / (q[i].theta - q[j].theta);
+            const double ahead = theta - c->theta;
+            if (m == KO_HIST && fabs(ahead - last) <= 1e-9 * fabs(last)) {
+                /* The sweep's usual frame, one even step beyond five
+                 * evenly spaced states: the quartic's weights are the
+                 * binomial (-1)^(4-i) C(5, i), oldest first, exact; the
+                 * formula below would spend 20 divisions on rounding
+                 * them (the spacing is even to 1e-9, so the guess moves
+                 * by 1e-9 of the last step's change at most, far inside
+                 * what Newton corrects). */
+                static const double binom[KO_HIST] = {1.0, -5.0, 10.0, -10.0,
+                                                      5.0};
+                memcpy(L, binom, sizeof L);
+            } else {
+                for (int i = 0; i < m; i++) {
+                    L[i] = 1.0;
+                    for (int j = 0; j < m; j++)
+                        if (j != i)
+                            L[i] *= (theta - q[j].theta) /
+                                    (q[i].theta - q[j].theta);
+                }
             }
             for (int d = 0; d < nx; d++) {
                 double v = 0.0;
