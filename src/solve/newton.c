@@ -21,6 +21,27 @@ enum { NMAX = KO_MAX_X };
 
 #include "solve/lu.h"
 
+/* The factorisation and solve of a Newton step: for 7 unknowns the
+ * structured elimination of lu7_factor (the same factors as lu_factor's,
+ * see lu.h), which falls back to the dense one by itself. */
+KO_INLINE int factor(int n, double *LU, int *piv, double *dinv, double jmax,
+                     int *sparse)
+{
+    if (n == 7)
+        return lu7_factor(LU, piv, dinv, jmax, sparse);
+    *sparse = 0;
+    return lu_factor(n, LU, piv, dinv, jmax);
+}
+
+KO_INLINE void apply(int n, const double *LU, const int *piv,
+                     const double *dinv, int sparse, double *b)
+{
+    if (n == 7 && sparse)
+        lu7_apply_sparse(LU, piv, dinv, b);
+    else
+        lu_apply(n, LU, piv, dinv, b);
+}
+
 int ko_solver_opts_resolve(const ko_solver_opts *in, ko_solver_opts *out)
 {
     ko_solver_opts o = {0};
@@ -190,7 +211,7 @@ KO_INLINE int newton(const int n, const ko_model *m, const ko_frame_ctx *ctx,
      * From a warm start this is one Jacobian and factorisation a frame. */
     double f[NMAX], ft[NMAX], LU[NMAX * NMAX], dx[NMAX], xt[NMAX];
     double dinv[NMAX];
-    int piv[NMAX];
+    int piv[NMAX], sparse = 0;
     double phi = HUGE_VAL, fmax = HUGE_VAL, jmax = 0.0;
     int rc, reason = KO_REASON_MAX_ITER, fresh, slow = 0;
 
@@ -210,7 +231,7 @@ KO_INLINE int newton(const int n, const ko_model *m, const ko_frame_ctx *ctx,
         finish(m, ctx, lb, ub, x, 1, KO_REASON_OK, fmax, info);
         return KO_OK;
     }
-    int singular = lu_factor(n, LU, piv, dinv, jmax);
+    int singular = factor(n, LU, piv, dinv, jmax, &sparse);
     fresh = 1; /* the factors belong to the current x */
 
     for (int it = 0;; it++) {
@@ -225,7 +246,7 @@ KO_INLINE int newton(const int n, const ko_model *m, const ko_frame_ctx *ctx,
         if (!singular) {
             for (int i = 0; i < n; i++)
                 dx[i] = -f[i];
-            lu_apply(n, LU, piv, dinv, dx);
+            apply(n, LU, piv, dinv, sparse, dx);
             /* Armijo backtracking along the projected step; a chord step
              * gets no backtracking: if it fails, refresh J instead. */
             double t = 1.0;
@@ -257,7 +278,7 @@ KO_INLINE int newton(const int n, const ko_model *m, const ko_frame_ctx *ctx,
                 reason = rc == 2 ? KO_REASON_NONFINITE : KO_REASON_GEOMETRY;
                 break;
             }
-            singular = lu_factor(n, LU, piv, dinv, jmax);
+            singular = factor(n, LU, piv, dinv, jmax, &sparse);
             fresh = 1;
             continue;
         }
@@ -325,7 +346,7 @@ KO_INLINE int newton(const int n, const ko_model *m, const ko_frame_ctx *ctx,
                 reason = rc == 2 ? KO_REASON_NONFINITE : KO_REASON_GEOMETRY;
                 break;
             }
-            singular = lu_factor(n, LU, piv, dinv, jmax);
+            singular = factor(n, LU, piv, dinv, jmax, &sparse);
             fresh = 1;
         }
     }
