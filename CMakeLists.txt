@@ -5,6 +5,7 @@ option(KNEEOPT_BUILD_TESTS "Build the CTest test suite" ON)
 option(KNEEOPT_BUILD_BENCH "Build the benchmarks in bench/ (needs libcminpack-dev)" ON)
 
 option(KNEEOPT_WITH_MPI "Spread searches over MPI ranks (Open MPI; docs/mpi.md)" OFF)
+option(KNEEOPT_NATIVE "Compile for this machine's processor (-march=native): faster, not portable" OFF)
 option(KNEEOPT_FUZZ "Build the libFuzzer targets in tests/fuzz/ (clang only)" OFF)
 set(KNEEOPT_SANITIZE "" CACHE STRING
     "Sanitizers for every target: address,undefined or thread (empty: none)")
@@ -90,6 +91,13 @@ target_include_directories(kneeopt
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(kneeopt PRIVATE ${KNEEOPT_WARNINGS} -ffp-contract=off)
+# -march=native lets the compiler use this processor's vector units (e.g.
+# AVX-512) in the solver's unrolled 7x7 and 9x9 kernels.  With
+# -ffp-contract=off it fuses no multiply-add, so results are the portable
+# build's bit for bit; the binary runs only on processors like this one.
+if(KNEEOPT_NATIVE)
+  target_compile_options(kneeopt PRIVATE -march=native)
+endif()
 target_compile_definitions(kneeopt PRIVATE _POSIX_C_SOURCE=200809L)
 if(KNEEOPT_WITH_MPI)
   # Open MPI (libopenmpi-dev): the ranks of `mpirun -n N kneeopt optimize`.
