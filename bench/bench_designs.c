@@ -10,6 +10,7 @@
  * threads; the median round of each is reported.  The two runs'
  * evaluations are compared bit for bit.
  */
+#define _DEFAULT_SOURCE /* syscall(), for perf_event_open */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -23,6 +24,7 @@
 #include "io/clock.h"
 #include "kneeopt/status.h"
 #include "kneeopt/version.h"
+#include "perfcount.h"
 
 static int cmp_double(const void *a, const void *b)
 {
@@ -95,6 +97,18 @@ int main(int argc, char **argv)
         ko_evaluator_run(ev2, v, batch, e2);
         t2[k] = ko_now() - t0;
     }
+    /* Instructions and cycles a design on one thread, where exposed. */
+    perfcount pc;
+    perf_init(&pc);
+    perf_start(&pc);
+    ko_evaluator_run(ev1, v, batch, e1);
+    const int have_pc = perf_stop(&pc);
+    perf_close(&pc);
+    char ipd_s[32], cpd_s[32];
+    json_num_or_null(ipd_s, sizeof ipd_s, have_pc,
+                     (double)pc.val[0] / (double)batch);
+    json_num_or_null(cpd_s, sizeof cpd_s, have_pc && pc.fd[1] >= 0,
+                     (double)pc.val[1] / (double)batch);
     int same = 1;
     size_t feasible = 0;
     for (size_t i = 0; i < batch; i++) {
@@ -112,10 +126,18 @@ int main(int argc, char **argv)
                "\"frames_per_design\": %zu, \"batch\": %zu, \"rounds\": %d, "
                "\"feasible_fraction\": %.4f, \"designs_per_second_1\": %.1f, "
                "\"designs_per_second_2\": %.1f, \"speedup_2\": %.3f, "
-               "\"us_per_design_1\": %.2f, \"identical_1_vs_2\": %s}\n",
+               "\"us_per_design_1\": %.2f, \"identical_1_vs_2\": %s, "
+               "\"designs_per_second_per_core_scalar\": %.1f, "
+               "\"designs_per_second_per_core_scalar_2_threads\": %.1f, "
+               "\"designs_per_second_per_core_simd\": null, "
+               "\"simd\": \"not built (the evaluator solves one design at "
+               "a time)\", "
+               "\"instructions_per_design\": %s, \"cycles_per_design\": %s, "
+               "\"counters\": \"%s\"}\n",
                KO_VERSION_STRING, p->path, p->nframes, batch, rounds,
                (double)feasible / (double)batch, d1, d2, d2 / d1, 1e6 / d1,
-               same ? "true" : "false");
+               same ? "true" : "false", d1, 0.5 * d2, ipd_s, cpd_s,
+               have_pc ? "perf_event_open, user space" : pc.why);
     } else {
         printf("kneeopt %s batch-evaluator benchmark: %s\n", KO_VERSION_STRING,
                p->path);
@@ -128,6 +150,13 @@ int main(int argc, char **argv)
         printf("  2 threads: %8.0f designs/s  speedup %.2f\n", d2, d2 / d1);
         printf("  results identical on 1 and 2 threads: %s\n",
                same ? "yes" : "NO");
+        printf("  per core: %.0f designs/s (scalar; no SIMD evaluator built)\n",
+               d1);
+        if (have_pc)
+            printf("  %s instructions, %s cycles a design (1 thread)\n",
+                   ipd_s, cpd_s);
+        else
+            printf("  instructions and cycles a design: %s\n", pc.why);
     }
     ko_evaluator_destroy(ev1);
     ko_evaluator_destroy(ev2);

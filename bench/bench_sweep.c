@@ -16,6 +16,7 @@
  * alternate between the two solvers and the median round is reported,
  * which keeps a shared, noisy machine from favouring either.
  */
+#define _DEFAULT_SOURCE /* syscall(), for perf_event_open */
 #include <cminpack.h>
 #include <math.h>
 #include <stdio.h>
@@ -30,6 +31,7 @@
 #include "io/clock.h"
 #include "kneeopt/status.h"
 #include "kneeopt/version.h"
+#include "perfcount.h"
 
 static int cmp_double(const void *a, const void *b)
 {
@@ -77,14 +79,23 @@ static void predict(int n, size_t k, const double *th, const double *X,
 {
     int m = k < 5 ? (int)k : 5;
     const size_t first = k - (size_t)m;
+    /* the sweep's exact binomial weights one even step past five states */
+    static const double binom[5] = {1.0, -5.0, 10.0, -10.0, 5.0};
+    int even = m == 5;
+    for (size_t j = first + 1; even && j <= k; j++)
+        even = fabs((th[j] - th[j - 1]) - (th[k - 1] - th[k - 2])) <=
+               1e-9 * fabs(th[k - 1] - th[k - 2]);
     for (int d = 0; d < n; d++)
         x[d] = 0.0;
     for (int i = 0; i < m; i++) {
         double L = 1.0;
-        for (int j = 0; j < m; j++)
-            if (j != i)
-                L *= (th[k] - th[first + (size_t)j]) /
-                     (th[first + (size_t)i] - th[first + (size_t)j]);
+        if (even)
+            L = binom[i];
+        else
+            for (int j = 0; j < m; j++)
+                if (j != i)
+                    L *= (th[k] - th[first + (size_t)j]) /
+                         (th[first + (size_t)i] - th[first + (size_t)j]);
         for (int d = 0; d < n; d++)
             x[d] += L * X[(first + (size_t)i) * KO_MAX_X + (size_t)d];
     }
@@ -282,6 +293,32 @@ int main(int argc, char **argv)
     const run rm = res[LM_MATCHED], rh = res[HY_MATCHED];
     const double us_n = us[NEWTON], us_l = us[LM_TIGHT], us_p = us[LM_PREV];
 
+    /* Instructions and cycles a frame of kneeopt's sweep, where the
+     * processor's counters are exposed. */
+    perfcount pc;
+    perf_init(&pc);
+    const int counted = 20;
+    perf_start(&pc);
+    for (int i = 0; i < counted; i++)
+        sweep_newton(m, p, xs, fr);
+    const int have_pc = perf_stop(&pc);
+    perf_close(&pc);
+    const double ipf = (double)pc.val[0] / ((double)counted * (double)nf);
+    const double cpf = (double)pc.val[1] / ((double)counted * (double)nf);
+    char ipf_s[32], cpf_s[32];
+    json_num_or_null(ipf_s, sizeof ipf_s, have_pc, ipf);
+    json_num_or_null(cpf_s, sizeof cpf_s, have_pc && pc.fd[1] >= 0, cpf);
+    /* The arithmetic floor of a hinged frame (issue 12's count: about 960
+     * flops, 25 divisions or square roots and 3-4 sincos; 0.17 us on the
+     * serial Newton chain, 0.21 us by throughput, at about 3.5 GHz): an
+     * estimate, not a measurement; none for the other models. */
+    const int hinged = strcmp(m->cls->name, "hinged") == 0;
+    const double floor_us = 0.21;
+    char floor_s[32], to_floor_s[32];
+    snprintf(floor_s, sizeof floor_s, hinged ? "%.2f" : "null", floor_us);
+    snprintf(to_floor_s, sizeof to_floor_s, hinged ? "%.2f" : "null",
+             us_n / floor_us);
+
     /* Agreement of the two sweeps' solutions (largest difference in Fr). */
     double dfr = 0.0;
     for (size_t k = 0; k < nf; k++)
@@ -332,7 +369,10 @@ int main(int argc, char **argv)
                "\"lmder1_prev_fev_per_frame\": %.3f, "
                "\"lmder1_prev_jev_per_frame\": %.3f, "
                "\"speedup_vs_lmder1_prev\": %.2f, \"max_abs_diff_Fr\": "
-               "%.3g}\n",
+               "%.3g, \"instructions_per_frame\": %s, \"cycles_per_frame\": "
+               "%s, \"counters\": \"%s\", "
+               "\"floor_us_per_frame_estimate\": %s, "
+               "\"times_floor\": %s}\n",
                KO_VERSION_STRING, p->path, machine, nf, rounds, us_n,
                1e6 / us_n, (double)rn.iters / (double)nf,
                (double)rn.nfev / (double)nf, rn.max_resid, rn.nconv, so.ftol,
@@ -343,7 +383,9 @@ int main(int argc, char **argv)
                (double)rl.nfev / (double)nf, (double)rl.njev / (double)nf,
                rl.max_resid, rl.nconv, us_l / us_n, us_p,
                (double)rp.nfev / (double)nf, (double)rp.njev / (double)nf,
-               us_p / us_n, dfr);
+               us_p / us_n, dfr, ipf_s, cpf_s,
+               have_pc ? "perf_event_open, user space" : pc.why, floor_s,
+               to_floor_s);
     } else {
         printf("kneeopt %s inner-solver benchmark, %s, 1 thread\n",
                KO_VERSION_STRING, machine);
@@ -374,6 +416,15 @@ int main(int argc, char **argv)
         printf("  (largest |dFr| between kneeopt and lmder1 at tol %g: "
                "%.2g N)\n",
                tol, dfr);
+        if (have_pc)
+            printf("  kneeopt: %.0f instructions, %s cycles a frame\n", ipf,
+                   cpf_s);
+        else
+            printf("  instructions and cycles a frame: %s\n", pc.why);
+        if (hinged)
+            printf("  arithmetic floor (an estimate, not measured): about "
+                   "%.2f us a frame; kneeopt at %.2fx it\n",
+                   floor_us, us_n / floor_us);
     }
     for (int j = 0; j < NRUNS; j++)
         free(t[j]);
