@@ -17,6 +17,7 @@
 #include "kneeopt/hinged.h"
 #include "kneeopt/spline.h"
 #include "kneeopt/status.h"
+#include "geom/spline_impl.h"
 #include "geom/vec2.h"
 #include "model/registry.h"
 
@@ -308,8 +309,8 @@ static int residual(const void *self, const ko_frame_ctx *ctx, const double *x,
     double P[2], P1[2], P2[2], F[2], F1[2], F2[2];
 
     /* second derivatives only for the Jacobian */
-    if (ko_spline_eval(h->pat, tp, P, P1, J ? P2 : NULL) != KO_OK ||
-        ko_spline_eval(h->fem, tf, F, F1, J ? F2 : NULL) != KO_OK)
+    if (ko_spline_eval_inline(h->pat, tp, P, P1, J ? P2 : NULL) != KO_OK ||
+        ko_spline_eval_inline(h->fem, tf, F, F1, J ? F2 : NULL) != KO_OK)
         return 1; /* outside a spline: recoverable, never extrapolated */
 
     /* Attachment points and arms (appendix: r_* are the patellar-frame
@@ -484,7 +485,7 @@ static int outputs(const void *self, const ko_frame_ctx *ctx, const double *x,
     out[KO_HO_MA_EFF_THESIS] = x[KO_HX_FPL] * out[KO_HO_MA_ACT_THESIS] / fq;
     out[KO_HO_FQ] = fq;
     out[KO_HO_FR_FQ] = x[KO_HX_FR] / fq;
-    if (ko_spline_eval(h->pat, x[KO_HX_TP], P, NULL, NULL) == KO_OK) {
+    if (ko_spline_eval_inline(h->pat, x[KO_HX_TP], P, NULL, NULL) == KO_OK) {
         ko_rot(ca, sa, P, rr);
         out[KO_HO_CP_X] = rr[0] + x[4];
         out[KO_HO_CP_Y] = rr[1] + x[5];

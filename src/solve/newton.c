@@ -161,12 +161,9 @@ KO_INLINE int lm_step(int n, const double *J, const double *f, double mu,
 
 KO_INLINE void project(int n, const double *lb, const double *ub, double *x)
 {
-    for (int i = 0; i < n; i++) {
-        if (x[i] < lb[i])
-            x[i] = lb[i];
-        else if (x[i] > ub[i])
-            x[i] = ub[i];
-    }
+    /* selects the compiler makes without branches; a NaN passes */
+    for (int i = 0; i < n; i++)
+        x[i] = x[i] < lb[i] ? lb[i] : (x[i] > ub[i] ? ub[i] : x[i]);
 }
 
 /* The reason for a failed solve whose iterate sits on a bound with a
