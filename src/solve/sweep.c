@@ -81,9 +81,10 @@ static void predict(int nx, const history *h, double theta, const double *lb,
                  * them (the spacing is even to 1e-9, so the guess moves
                  * by 1e-9 of the last step's change at most, far inside
                  * what Newton corrects). */
-                static const double binom[KO_HIST] = {1.0, -5.0, 10.0, -10.0,
-                                                      5.0};
-                memcpy(L, binom, sizeof L);
+                for (int d = 0; d < nx; d++)
+                    x[d] = q[0].x[d] - 5.0 * q[1].x[d] + 10.0 * q[2].x[d] -
+                           10.0 * q[3].x[d] + 5.0 * q[4].x[d];
+                m = 0; /* done */
             } else {
                 for (int i = 0; i < m; i++) {
                     L[i] = 1.0;
@@ -93,7 +94,7 @@ static void predict(int nx, const history *h, double theta, const double *lb,
                                     (q[i].theta - q[j].theta);
                 }
             }
-            for (int d = 0; d < nx; d++) {
+            for (int d = 0; m > 0 && d < nx; d++) {
                 double v = 0.0;
                 for (int i = 0; i < m; i++)
                     v += L[i] * q[i].x[d];
@@ -102,10 +103,8 @@ static void predict(int nx, const history *h, double theta, const double *lb,
         }
     }
     for (int i = 0; i < nx; i++) {
-        if (x[i] < lb[i])
-            x[i] = lb[i];
-        if (x[i] > ub[i])
-            x[i] = ub[i];
+        double v = x[i] < lb[i] ? lb[i] : x[i];
+        x[i] = v > ub[i] ? ub[i] : v;
     }
 }
 
