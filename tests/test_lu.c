@@ -10,7 +10,9 @@
  * compared with ==, on the hinged model's own weighted Jacobians at
  * random states, on matrices of the pattern with random entries (which
  * reach the fallback at every step, and singular ones), and on matrices
- * without the pattern (which must take the dense path).
+ * without the pattern (which must take the dense path).  Likewise the
+ * dense elimination that skips rows with a zero multiplier, on sparse
+ * random 9x9 matrices.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -156,11 +158,63 @@ static void structured_lu_equals_dense_on_random_matrices(void **state)
     assert_true(t.singular > 1000);
 }
 
+/* lu_factor_from with skip_zero (the Newton solver's dense path, e.g. the
+ * natural model's 9x9) against lu_factor, on sparse random 9x9 matrices:
+ * the same factors and solutions. */
+static void skipping_zero_multipliers_changes_nothing(void **state)
+{
+    (void)state;
+    uint64_t seed = 0xD1B54A32D192ED03ull;
+    long skipped_some = 0;
+    for (int k = 0; k < 100000; k++) {
+        enum { N = 9 };
+        double A[N * N], Ad[N * N], As[N * N], b[N], yd[N], ys[N];
+        double dd[N], ds[N], amax = 0.0;
+        int pd[N], ps[N];
+        const double keep = 0.2 + 0.7 * urand(&seed); /* density */
+        int zero_col0 = 0;
+        for (int i = 0; i < N * N; i++) {
+            A[i] = urand(&seed) < keep ? (urand(&seed) - 0.5) *
+                                             pow(10.0, 4.0 * urand(&seed) - 2.0)
+                                       : 0.0;
+            amax = fmax(amax, fabs(A[i]));
+        }
+        for (int i = 1; i < N; i++)
+            zero_col0 += A[i * N] == 0.0;
+        skipped_some += zero_col0 > 0;
+        for (int i = 0; i < N; i++)
+            b[i] = urand(&seed) - 0.5;
+        memcpy(Ad, A, sizeof A);
+        memcpy(As, A, sizeof A);
+        int rd = lu_factor(N, Ad, pd, dd, amax);
+        int rs = amax > 0.0 ? lu_factor_from(N, As, ps, ds,
+                                             amax * 64.0 * DBL_EPSILON, 0, 1)
+                            : 1;
+        assert_int_equal(rs, rd);
+        if (rd)
+            continue;
+        for (int i = 0; i < N; i++) {
+            assert_int_equal(ps[i], pd[i]);
+            assert_true(ds[i] == dd[i]);
+        }
+        for (int i = 0; i < N * N; i++)
+            assert_true(As[i] == Ad[i]);
+        memcpy(yd, b, sizeof b);
+        memcpy(ys, b, sizeof b);
+        lu_apply(N, Ad, pd, dd, yd);
+        lu_apply(N, As, ps, ds, ys);
+        for (int i = 0; i < N; i++)
+            assert_true(ys[i] == yd[i]);
+    }
+    assert_true(skipped_some > 50000);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(structured_lu_equals_dense_on_hinged_jacobians),
         cmocka_unit_test(structured_lu_equals_dense_on_random_matrices),
+        cmocka_unit_test(skipping_zero_multipliers_changes_nothing),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -28,9 +28,17 @@
  * records the row swapped with row k at step k, and dinv the reciprocals
  * of U's diagonal (back substitution then multiplies: a division's latency
  * on the serial chain was a fifth of a frame).  amax is the largest
- * |A_ij|.  Returns 0, or 1 if A is singular to working precision. */
+ * |A_ij|.  Returns 0, or 1 if A is singular to working precision.
+ *
+ * lu_factor_from does the steps k0.. of it, given tiny = amax * 64 eps;
+ * with skip_zero it leaves out the update of a row whose multiplier is
+ * zero (the Newton solver's sparse Jacobians: most rows of the natural
+ * model's 9x9 at the first steps).  That update would subtract exact
+ * zeros from a finite matrix, so the factors are the same bit for bit
+ * but for the sign of a zero; a matrix with an infinity must not be
+ * given to it (the Newton solver checks its Jacobians first). */
 KO_INLINE int lu_factor_from(int n, double *A, int *piv, double *dinv,
-                             double tiny, int k0)
+                             double tiny, int k0, int skip_zero)
 {
     KO_UNROLL
     for (int k = k0; k < n; k++) {
@@ -57,6 +65,8 @@ KO_INLINE int lu_factor_from(int n, double *A, int *piv, double *dinv,
         for (int i = k + 1; i < n; i++) {
             double l = A[i * n + k] * inv;
             A[i * n + k] = l;
+            if (skip_zero && l == 0.0)
+                continue; /* the row would lose exact zeros */
             KO_UNROLL
             for (int j = k + 1; j < n; j++)
                 A[i * n + j] -= l * A[k * n + j];
@@ -69,7 +79,7 @@ KO_INLINE int lu_factor(int n, double *A, int *piv, double *dinv, double amax)
 {
     if (!(amax > 0.0))
         return 1;
-    return lu_factor_from(n, A, piv, dinv, amax * 64.0 * DBL_EPSILON, 0);
+    return lu_factor_from(n, A, piv, dinv, amax * 64.0 * DBL_EPSILON, 0, 0);
 }
 
 /* The 7x7 Jacobian of the hinged model (src/model/hinged.c) has 17
@@ -122,7 +132,7 @@ KO_INLINE int lu7_factor(double *A, int *piv, double *dinv, double amax,
     for (int z = 0; z < LU7_ZEROS; z++)
         nz |= A[lu7_zero[z]] != 0.0;
     if (nz)
-        return lu_factor_from(n, A, piv, dinv, tiny, 0);
+        return lu_factor_from(n, A, piv, dinv, tiny, 0, 1);
     /* k = 0: rows 0..2 hold column 0 (and the same pattern) */
     {
         int p = 0;
@@ -185,7 +195,7 @@ KO_INLINE int lu7_factor(double *A, int *piv, double *dinv, double amax,
                 p = i;
             }
         if (p != 5)
-            return lu_factor_from(n, A, piv, dinv, tiny, 2);
+            return lu_factor_from(n, A, piv, dinv, tiny, 2, 1);
         if (!(best > tiny))
             return 1;
         piv[2] = 5;
@@ -211,7 +221,7 @@ KO_INLINE int lu7_factor(double *A, int *piv, double *dinv, double amax,
                 p = i;
             }
         if (p != 4)
-            return lu_factor_from(n, A, piv, dinv, tiny, 3);
+            return lu_factor_from(n, A, piv, dinv, tiny, 3, 1);
         if (!(best > tiny))
             return 1;
         piv[3] = 4;
@@ -227,7 +237,7 @@ KO_INLINE int lu7_factor(double *A, int *piv, double *dinv, double amax,
         }
     }
     *sparse = 1;
-    return lu_factor_from(n, A, piv, dinv, tiny, 4);
+    return lu_factor_from(n, A, piv, dinv, tiny, 4, 0); /* dense: 3x3 */
 }
 
 /* lu_apply for factors from lu7_factor with *sparse set: the products

@@ -23,14 +23,18 @@ enum { NMAX = KO_MAX_X };
 
 /* The factorisation and solve of a Newton step: for 7 unknowns the
  * structured elimination of lu7_factor (the same factors as lu_factor's,
- * see lu.h), which falls back to the dense one by itself. */
+ * see lu.h), which falls back to the dense one by itself; otherwise the
+ * dense one skipping rows with a zero multiplier (eval has checked that
+ * the Jacobian is finite). */
 KO_INLINE int factor(int n, double *LU, int *piv, double *dinv, double jmax,
                      int *sparse)
 {
     if (n == 7)
         return lu7_factor(LU, piv, dinv, jmax, sparse);
     *sparse = 0;
-    return lu_factor(n, LU, piv, dinv, jmax);
+    if (!(jmax > 0.0))
+        return 1;
+    return lu_factor_from(n, LU, piv, dinv, jmax * 64.0 * DBL_EPSILON, 0, 1);
 }
 
 KO_INLINE void apply(int n, const double *LU, const int *piv,
