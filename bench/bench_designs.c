@@ -100,9 +100,12 @@ int main(int argc, char **argv)
     /* Instructions and cycles a design on one thread, where exposed. */
     perfcount pc;
     perf_init(&pc);
-    perf_start(&pc);
-    ko_evaluator_run(ev1, v, batch, e1);
-    const int have_pc = perf_stop(&pc);
+    int have_pc = 0;
+    if (pc.fd[0] >= 0) { /* one more run only when it can be counted */
+        perf_start(&pc);
+        ko_evaluator_run(ev1, v, batch, e1);
+        have_pc = perf_stop(&pc);
+    }
     perf_close(&pc);
     char ipd_s[32], cpd_s[32];
     json_num_or_null(ipd_s, sizeof ipd_s, have_pc,

@@ -298,10 +298,13 @@ int main(int argc, char **argv)
     perfcount pc;
     perf_init(&pc);
     const int counted = 20;
-    perf_start(&pc);
-    for (int i = 0; i < counted; i++)
-        sweep_newton(m, p, xs, fr);
-    const int have_pc = perf_stop(&pc);
+    int have_pc = 0;
+    if (pc.fd[0] >= 0) {
+        perf_start(&pc);
+        for (int i = 0; i < counted; i++)
+            sweep_newton(m, p, xs, fr);
+        have_pc = perf_stop(&pc);
+    }
     perf_close(&pc);
     const double ipf = (double)pc.val[0] / ((double)counted * (double)nf);
     const double cpf = (double)pc.val[1] / ((double)counted * (double)nf);
