@@ -6,7 +6,7 @@
  * it still meets kneeopt's own convergence criterion on every frame,
  * found here) and lmder1 also at tol 1e-10, the setting quoted before.
  *
- *   kneeopt_bench [PROBLEM] [--json] [--rounds N]
+ *   kneeopt_bench [PROBLEM] [--json] [--rounds N] [--sweeps N]
  *
  * Both solvers sweep the problem's flexion range (thesis: 0:0.2:90, 451
  * frames) one frame after another.  Each frame starts from the quartic
@@ -205,17 +205,25 @@ static double median_us(double *t, int rounds, size_t nf)
 int main(int argc, char **argv)
 {
     const char *path = KO_SOURCE_DIR "/problems/hinged_thesis.yaml";
-    int json = 0, rounds = 7;
+    int json = 0, rounds = 7, sweeps = 0;
     double tol = 1e-10;
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--json"))
             json = 1;
         else if (!strcmp(argv[i], "--rounds") && i + 1 < argc)
             rounds = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--sweeps") && i + 1 < argc)
+            sweeps = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
-            printf("usage: kneeopt_bench [PROBLEM] [--json] [--rounds N]\n"
+            printf("usage: kneeopt_bench [PROBLEM] [--json] [--rounds N] "
+                   "[--sweeps N]\n"
                    "Times the inner solver on one thread against MINPACK "
-                   "lmder1 (same residual,\nJacobian and warm starts).\n");
+                   "lmder1 (same residual,\nJacobian and warm starts).\n"
+                   "--sweeps N runs N of kneeopt's sweeps only, untimed, "
+                   "for an instruction count:\n  valgrind --tool=callgrind "
+                   "--toggle-collect=ko_sweep_run kneeopt_bench --sweeps 20\n"
+                   "  (instructions a frame: the count / (N x frames); the "
+                   "first frame's assembly is in it once)\n");
             return 0;
         } else
             path = argv[i];
@@ -242,6 +250,23 @@ int main(int argc, char **argv)
                  NULL);
     double xs[KO_MAX_X];
     memcpy(xs, fr[0].x, sizeof xs);
+    if (sweeps > 0) {
+        long its = 0, nfev = 0;
+        for (int i = 0; i < sweeps; i++) {
+            run r = sweep_newton(m, p, xs, fr);
+            its += r.iters;
+            nfev += r.nfev;
+        }
+        const double nfr = (double)sweeps * (double)nf;
+        printf("%d sweeps of %zu frames: %.3f iterations, %.3f evaluations "
+               "a frame\n",
+               sweeps, nf, (double)its / nfr, (double)nfev / nfr);
+        free(fr);
+        free(X);
+        ko_model_destroy(m);
+        ko_problem_destroy(p);
+        return 0;
+    }
 
     /* The matched tolerances, found here: the loosest at which each
      * MINPACK solver still meets kneeopt's own criterion on every frame. */
