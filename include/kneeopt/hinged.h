@@ -70,6 +70,43 @@ void ko_hinged_params_thesis(ko_hinged_params *p);
 /* Fills p with the simulator study's "Nominal" geometry (thesis sec. 3.3). */
 void ko_hinged_params_simulator(ko_hinged_params *p);
 
+/*
+ * What to draw of one solved frame of a hinged model, in the tibial
+ * (global) frame, cm: the femoral and patellar surfaces as rigid bodies
+ * (their poses: a point q of the body's own frame is drawn at
+ * R(angle) q + origin, the rotation of the header above), the hinge, the
+ * quadriceps line (origin on the femur -> insertion on the patella), the
+ * patellar ligament (origin on the patella -> insertion on the tibia),
+ * the contact point and the three forces on the patella (N, as vectors:
+ * Fq along the quadriceps, Fpl along the ligament, Fr along the patella's
+ * inward normal at the contact point).  The forces sum to the residual's
+ * force rows (zero at equilibrium).
+ */
+typedef struct ko_hinged_pose {
+    double femur_angle;      /* theta (deg) */
+    double femur_origin[2];  /* the hinge */
+    double patella_angle;    /* alpha (deg) */
+    double patella_origin[2];/* (tx, ty) */
+    double quad[2][2];       /* quadriceps origin, insertion */
+    double lig[2][2];        /* ligament origin (patella), insertion */
+    double contact[2];       /* femoral contact point */
+    double contact_patella[2]; /* patellar contact point (equals contact
+                                  at a solution) */
+    double Fq[2], Fpl[2], Fr[2]; /* force vectors on the patella (N) */
+} ko_hinged_pose;
+
+/* The pose of frame state x (KO_HINGED_NX unknowns) at flexion theta and
+ * quadriceps force fq.  m must be a hinged model.  Returns KO_OK, or
+ * KO_ERR_ARG when m is not hinged or a unknown is outside its range
+ * (x not finite, tp or tf off their splines). */
+int ko_hinged_pose_of(const ko_model *m, double theta, double fq,
+                      const double *x, ko_hinged_pose *pose);
+
+/* Samples the femoral (which 0) or patellar (1) surface in its own frame:
+ * n >= 2 points evenly in the spline parameter, xy (2 n values).
+ * Returns KO_OK or KO_ERR_ARG. */
+int ko_hinged_surface(const ko_model *m, int which, size_t n, double *xy);
+
 #ifdef __cplusplus
 }
 #endif

@@ -652,3 +652,87 @@ const ko_model_class *ko_hinged_class(void)
 {
     return &ko_model_class_hinged;
 }
+
+/* ------------------------------------------------------------ drawing */
+
+int ko_hinged_pose_of(const ko_model *m, double theta, double fq,
+                      const double *x, ko_hinged_pose *pose)
+{
+    if (!m || m->cls != &ko_model_class_hinged || !x || !pose)
+        return KO_ERR_ARG;
+    for (int i = 0; i < KO_HINGED_NX; i++)
+        if (!isfinite(x[i]))
+            return KO_ERR_ARG;
+    if (!isfinite(theta) || !isfinite(fq))
+        return KO_ERR_ARG;
+    const hinged *h = m->self;
+    const ko_hinged_params *p = &h->p;
+    const double ct = cos(theta * DEG), st = sin(theta * DEG);
+    const double ca = cos(x[KO_HX_ALPHA] * DEG), sa = sin(x[KO_HX_ALPHA] * DEG);
+    const double T[2] = {x[KO_HX_TX], x[KO_HX_TY]};
+    double P[2], P1[2], F[2], v[2];
+    if (ko_spline_eval(h->pat, x[KO_HX_TP], P, P1, NULL) != KO_OK ||
+        ko_spline_eval(h->fem, x[KO_HX_TF], F, NULL, NULL) != KO_OK)
+        return KO_ERR_ARG;
+    memset(pose, 0, sizeof *pose);
+    pose->femur_angle = theta;
+    pose->femur_origin[0] = p->hinge[0];
+    pose->femur_origin[1] = p->hinge[1];
+    pose->patella_angle = x[KO_HX_ALPHA];
+    pose->patella_origin[0] = T[0];
+    pose->patella_origin[1] = T[1];
+    /* femoral body -> tibial: R(theta) q + hinge; patellar: R(alpha) q + T */
+    ko_rot(ct, st, p->quad_origin, v);
+    pose->quad[0][0] = v[0] + p->hinge[0];
+    pose->quad[0][1] = v[1] + p->hinge[1];
+    ko_rot(ca, sa, p->quad_insertion, v);
+    pose->quad[1][0] = v[0] + T[0];
+    pose->quad[1][1] = v[1] + T[1];
+    ko_rot(ca, sa, p->lig_origin, v);
+    pose->lig[0][0] = v[0] + T[0];
+    pose->lig[0][1] = v[1] + T[1];
+    pose->lig[1][0] = p->lig_insertion[0];
+    pose->lig[1][1] = p->lig_insertion[1];
+    ko_rot(ct, st, F, v);
+    pose->contact[0] = v[0] + p->hinge[0];
+    pose->contact[1] = v[1] + p->hinge[1];
+    ko_rot(ca, sa, P, v);
+    pose->contact_patella[0] = v[0] + T[0];
+    pose->contact_patella[1] = v[1] + T[1];
+    /* the forces as the residual's force rows have them */
+    const double vq[2] = {pose->quad[0][0] - pose->quad[1][0],
+                          pose->quad[0][1] - pose->quad[1][1]};
+    const double vl[2] = {pose->lig[1][0] - pose->lig[0][0],
+                          pose->lig[1][1] - pose->lig[0][1]};
+    double dp[2];
+    ko_rot(ca, sa, P1, dp);
+    const double Lq = ko_norm2(vq), Ll = ko_norm2(vl), gp = ko_norm2(dp);
+    if (!(Lq > 0.0) || !(Ll > 0.0) || !(gp > 0.0))
+        return KO_ERR_ARG;
+    for (int k = 0; k < 2; k++) {
+        pose->Fq[k] = fq * vq[k] / Lq;
+        pose->Fpl[k] = x[KO_HX_FPL] * vl[k] / Ll;
+    }
+    /* inward normal n = (-u1, u0) of the patella's unit tangent u */
+    pose->Fr[0] = x[KO_HX_FR] * (-dp[1] / gp);
+    pose->Fr[1] = x[KO_HX_FR] * (dp[0] / gp);
+    return KO_OK;
+}
+
+int ko_hinged_surface(const ko_model *m, int which, size_t n, double *xy)
+{
+    if (!m || m->cls != &ko_model_class_hinged || n < 2 || !xy ||
+        (which != 0 && which != 1))
+        return KO_ERR_ARG;
+    const hinged *h = m->self;
+    const ko_spline *s = which == 0 ? h->fem : h->pat;
+    const double tmax = ko_spline_tmax(s);
+    for (size_t k = 0; k < n; k++) {
+        double t = tmax * (double)k / (double)(n - 1);
+        if (k == n - 1)
+            t = tmax;
+        if (ko_spline_eval(s, t, xy + 2 * k, NULL, NULL) != KO_OK)
+            return KO_ERR_ARG;
+    }
+    return KO_OK;
+}
