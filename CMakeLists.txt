@@ -76,6 +76,20 @@ file(GLOB_RECURSE KNEEOPT_LIB_SOURCES CONFIGURE_DEPENDS
 list(FILTER KNEEOPT_LIB_SOURCES EXCLUDE REGEX "/src/cli/")
 configure_file(src/version.h.in ${PROJECT_BINARY_DIR}/generated/kneeopt/version.h)
 
+# The HTML report's script and style, embedded into the library.
+set(KNEEOPT_REPORT_ASSETS
+    ${PROJECT_SOURCE_DIR}/src/report/assets/report.js
+    ${PROJECT_SOURCE_DIR}/src/report/assets/report.css)
+add_custom_command(
+  OUTPUT ${PROJECT_BINARY_DIR}/generated/report_assets.c
+  COMMAND ${CMAKE_COMMAND} -DOUT=${PROJECT_BINARY_DIR}/generated/report_assets.c
+          -DASSETS=ko_report_js=${PROJECT_SOURCE_DIR}/src/report/assets/report.js,ko_report_css=${PROJECT_SOURCE_DIR}/src/report/assets/report.css
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
+  DEPENDS ${KNEEOPT_REPORT_ASSETS} ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
+  COMMENT "Embedding the report's script and style"
+  VERBATIM)
+list(APPEND KNEEOPT_LIB_SOURCES ${PROJECT_BINARY_DIR}/generated/report_assets.c)
+
 add_library(kneeopt ${KNEEOPT_LIB_SOURCES})
 add_library(kneeopt::kneeopt ALIAS kneeopt)
 target_compile_features(kneeopt PUBLIC c_std_11)

@@ -29,6 +29,8 @@ static const char usage_main[] =
     "  optimize DESIGN    search a design problem's space; Pareto front\n"
     "  simulate PROBLEM   the model driven by knee-simulator trials: predicted\n"
     "                     vs measured Fr, alpha, ma_pl and their RMSE\n"
+    "  report DIR         an HTML report of a search or a study directory\n"
+    "  animate PROBLEM    an HTML animation of one design in motion\n"
     "  help [TOPIC]       this text, a command's help, or a topic:\n"
     "                       problem  every key of a problem file\n"
     "                       reasons  the reasons a frame can fail\n"
@@ -49,7 +51,71 @@ static const char usage_main[] =
     "out.csv\n"
     "  kneeopt study problems/thesis_hinge_ap.yaml -o out/hinge_ap\n"
     "  kneeopt optimize problems/hinge_design.yaml -o out/search "
-    "--budget 100000\n";
+    "--budget 100000\n"
+    "  kneeopt report out/search -o out/search/report.html\n"
+    "  kneeopt animate problems/hinged_thesis.yaml -o knee.html\n";
+
+static const char usage_report[] =
+    "Usage: kneeopt report DIR [-o FILE.html] [--problem DESIGN_PROBLEM]\n"
+    "                      [--quiet]\n"
+    "\n"
+    "Writes one self-contained HTML file (every script and style inside it;\n"
+    "nothing is fetched, so it opens offline and can be mailed) about the\n"
+    "output directory of `kneeopt optimize` or `kneeopt study`.\n"
+    "\n"
+    "For a search (run.json, pareto.csv; evaluations.csv when kept):\n"
+    "  - the front in objective space with units, the nominal design\n"
+    "    marked and labelled, a sample of the other feasible designs faint,\n"
+    "    infeasible ones as crosses with a count per reason; hover a point\n"
+    "    for its variables and objectives, click it to select it; with 3 or\n"
+    "    more objectives a choice of the pair and a parallel-coordinates view;\n"
+    "  - for the selected design ma_eff, Fr, Fpl and alpha against flexion\n"
+    "    beside the nominal design's, failed frames and folds marked; its\n"
+    "    variables against their bounds, the variables that sit on a bound\n"
+    "    along the front called out; the knee in motion (as `animate`);\n"
+    "  - the run: problem, algorithm, seed, evaluations, feasible share,\n"
+    "    hypervolume, wall time, versions.\n"
+    "Each Pareto design and the nominal are swept again with the problem\n"
+    "file run.json names (looked up as written, then from DIR and its\n"
+    "parents; --problem gives another): the curves and the animation come\n"
+    "from that, and a design whose objectives differ from pareto.csv's is\n"
+    "reported (the problem file changed since the run).\n"
+    "For a study (summary.csv, case_NNN.csv): a selector over the cases\n"
+    "(with their varied values) and the four curves of the selected case\n"
+    "over the other cases' in grey.\n"
+    "\n"
+    "Options:\n"
+    "  -o, --output FILE  the HTML file (default DIR/report.html)\n"
+    "  --problem FILE     the design problem of a search directory\n"
+    "  -q, --quiet        no summary line\n"
+    "\n"
+    "Exit status 2 for a directory that is neither (naming what is\n"
+    "missing), a damaged file (naming the file and line) or a problem file\n"
+    "that cannot be found; 1 when the HTML cannot be written.\n"
+    "See docs/report.md.\n";
+
+static const char usage_animate[] =
+    "Usage: kneeopt animate PROBLEM [--set KEY=VALUE]... -o FILE.html\n"
+    "                       [--quiet]\n"
+    "\n"
+    "Writes one self-contained HTML file that shows the knee in motion:\n"
+    "the femoral and patellar surfaces, the hinge, the quadriceps and\n"
+    "patellar-ligament lines, the contact point and the three forces on\n"
+    "the patella (Fq, Fpl, Fr, drawn to one scale), in the true geometry of\n"
+    "the tibial frame, frame by frame (at most 91 frames, every failed\n"
+    "frame kept), with play/pause, a flexion slider and the frame's\n"
+    "numbers; failed frames and folds are marked, and the curves of ma_eff,\n"
+    "Fr, Fpl and alpha are shown below.\n"
+    "With a design problem, --set on a design variable (a key path or\n"
+    "shape.NAME) sets that variable as in `kneeopt evaluate`, so a row of\n"
+    "pareto.csv can be animated; other --set keys override the file.\n"
+    "The hinged model only: the natural knee gives an error (exit 2).\n"
+    "\n"
+    "Options:\n"
+    "  --set KEY=VALUE    override a key of the problem (repeatable)\n"
+    "  -o, --output FILE  the HTML file (required)\n"
+    "  -q, --quiet        no summary line\n"
+    "See docs/report.md.\n";
 
 static const char usage_sweep[] =
     "Usage: kneeopt sweep PROBLEM [--set KEY=VALUE]... [-o FILE] [--plot SVG]\n"
@@ -484,7 +550,8 @@ static int help(const char *topic, FILE *out, FILE *err)
     } else if (strcmp(topic, "sweep") == 0 || strcmp(topic, "study") == 0 ||
                strcmp(topic, "evaluate") == 0 ||
                strcmp(topic, "optimize") == 0 ||
-               strcmp(topic, "simulate") == 0) {
+               strcmp(topic, "simulate") == 0 ||
+               strcmp(topic, "report") == 0 || strcmp(topic, "animate") == 0) {
         fputs(ko_cli_usage(topic), out);
     } else if (strcmp(topic, "problem") == 0) {
         ko_problem_reference(out);
@@ -493,8 +560,8 @@ static int help(const char *topic, FILE *out, FILE *err)
     } else {
         return ko_cli_usage_error(err, NULL,
                                   "no help topic '%s' (try: sweep, study, "
-                                  "evaluate, optimize, simulate, problem, "
-                                  "reasons)",
+                                  "evaluate, optimize, simulate, report, "
+                                  "animate, problem, reasons)",
                                   topic);
     }
     return KO_EXIT_OK;
@@ -512,6 +579,10 @@ const char *ko_cli_usage(const char *cmd)
         return usage_optimize;
     if (strcmp(cmd, "simulate") == 0)
         return usage_simulate;
+    if (strcmp(cmd, "report") == 0)
+        return usage_report;
+    if (strcmp(cmd, "animate") == 0)
+        return usage_animate;
     return usage_main;
 }
 
@@ -555,5 +626,9 @@ static int dispatch(int argc, char *const *argv, FILE *out, FILE *err)
         return ko_cmd_optimize(argc - 1, argv + 1, out, err);
     if (strcmp(cmd, "simulate") == 0)
         return ko_cmd_simulate(argc - 1, argv + 1, out, err);
+    if (strcmp(cmd, "report") == 0)
+        return ko_cmd_report(argc - 1, argv + 1, out, err);
+    if (strcmp(cmd, "animate") == 0)
+        return ko_cmd_animate(argc - 1, argv + 1, out, err);
     return ko_cli_usage_error(err, NULL, "unknown command '%s'", cmd);
 }

@@ -151,6 +151,8 @@ int ko_cmd_study(int argc, char *const *argv, FILE *out, FILE *err);
 int ko_cmd_evaluate(int argc, char *const *argv, FILE *out, FILE *err);
 int ko_cmd_optimize(int argc, char *const *argv, FILE *out, FILE *err);
 int ko_cmd_simulate(int argc, char *const *argv, FILE *out, FILE *err);
+int ko_cmd_report(int argc, char *const *argv, FILE *out, FILE *err);
+int ko_cmd_animate(int argc, char *const *argv, FILE *out, FILE *err);
 
 /* The usage text of a command (or the tool's). */
 const char *ko_cli_usage(const char *cmd);

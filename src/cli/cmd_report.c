@@ -1,0 +1,87 @@
+/* cmd_report.c - `kneeopt report`: the HTML report of a search or study. */
+#include "cli/cli.h"
+#include "io/clock.h"
+#include "kneeopt/status.h"
+#include "report/report.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+int ko_cmd_report(int argc, char *const *argv, FILE *out, FILE *err)
+{
+    ko_args a = {argc, argv, 1, NULL, NULL, 0, ""};
+    ko_cli_common c = {.cmd = "report"};
+    const char *o, *problem = NULL;
+
+    while ((o = ko_args_next(&a, KO_CLI_COMMON_VALUES "|problem"))) {
+        int h = ko_cli_common_opt(&a, o, &c, out, err);
+        if (h < 0)
+            return c.exit;
+        if (h > 0)
+            continue;
+        if (strcmp(o, "problem") != 0)
+            return ko_cli_usage_error(err, "report", "unknown option '%s'",
+                                      a.opt);
+        if (!a.value || !*a.value)
+            return ko_cli_usage_error(err, "report", "--problem needs a file");
+        problem = a.value;
+    }
+    if (!c.problem)
+        return ko_cli_usage_error(err, "report", "no DIR given");
+    if (c.nsets)
+        return ko_cli_usage_error(err, "report",
+                                  "--set: a report shows a run as it was; "
+                                  "use `kneeopt animate` for another design");
+    if (c.output && !strcmp(c.output, "-"))
+        return ko_cli_usage_error(err, "report",
+                                  "-o -: the report goes to a file");
+    const char *dir = c.problem;
+    int kind = ko_report_dir_kind(dir);
+    if (kind == KO_REPORT_NONE) {
+        fprintf(err,
+                "kneeopt: error: %s: not a search or study directory (a "
+                "search has run.json and pareto.csv, a study summary.csv)\n",
+                dir);
+        return KO_EXIT_USAGE;
+    }
+    if (problem && kind != KO_REPORT_SEARCH)
+        return ko_cli_usage_error(err, "report",
+                                  "--problem is for a search directory");
+    char *deflt = NULL;
+    const char *output = c.output;
+    if (!output) {
+        size_t n = strlen(dir) + 16;
+        if (!(deflt = malloc(n))) {
+            fprintf(err, "kneeopt: error: out of memory\n");
+            return KO_EXIT_FAILURE;
+        }
+        snprintf(deflt, n, "%s/report.html", dir);
+        output = deflt;
+    }
+    char msg[1024] = "";
+    ko_report_info info;
+    double t0 = ko_now();
+    int st = kind == KO_REPORT_SEARCH
+                 ? ko_report_search(dir, problem, output, &info, msg, sizeof msg)
+                 : ko_report_study(dir, output, &info, msg, sizeof msg);
+    double dt = ko_now() - t0;
+    int rc;
+    if (st != KO_OK) {
+        fprintf(err, "kneeopt: error: %s\n", msg[0] ? msg : ko_status_str(st));
+        rc = st == KO_ERR_IO || st == KO_ERR_NOMEM ? KO_EXIT_FAILURE
+                                                   : KO_EXIT_USAGE;
+    } else {
+        if (info.note[0])
+            fprintf(err, "kneeopt: warning: %s\n", info.note);
+        if (!c.quiet)
+            fprintf(err,
+                    "kneeopt: wrote %s (%.0f kB; %zu %s, %zu other "
+                    "evaluations drawn, %zu designs swept again) in %.2f s\n",
+                    output, info.bytes / 1024.0, info.designs,
+                    kind == KO_REPORT_SEARCH ? "Pareto designs" : "cases",
+                    info.cloud, info.recomputed, dt);
+        rc = KO_EXIT_OK;
+    }
+    free(deflt);
+    return rc;
+}

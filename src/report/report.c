@@ -1,0 +1,1316 @@
+/*
+ * report.c - the HTML report of a search or a study and the animation of
+ * one design (see report.h).
+ *
+ * The page is report_js / report_css (src/report/assets/, embedded by
+ * CMake into report_assets.c) and one JSON document of data.  Numbers are
+ * written with the digits a reader needs (curves 5 significant digits,
+ * geometry 1 um, forces 5 digits), NaN as null.
+ */
+#include "report/report.h"
+#include "report/csvread.h"
+#include "report/jsonscan.h"
+#include "io/atomic.h"
+#include "io/infile.h"
+#include "io/json.h"
+#include "kneeopt/design.h"
+#include "kneeopt/hinged.h"
+#include "kneeopt/status.h"
+#include "kneeopt/version.h"
+#include "solve/frame_columns.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+
+extern const char ko_report_js[];
+extern const char ko_report_css[];
+
+#define SURFACE_SAMPLES 64 /* points drawn of each surface */
+#define ANIM_FRAMES 91     /* at most this many animation frames a design */
+#define CLOUD_FEASIBLE 1500
+#define CLOUD_INFEASIBLE 800
+#define MAX_FRONT 2000 /* Pareto rows drawn with their curves */
+
+/* ------------------------------------------------------------ escaping */
+
+void ko_report_json_str(FILE *f, const char *s)
+{
+    char *buf = NULL;
+    size_t len = 0;
+    FILE *m = open_memstream(&buf, &len);
+    if (!m) {
+        fputs("\"\"", f);
+        return;
+    }
+    ko_json_str(m, s);
+    fclose(m);
+    for (size_t i = 0; i < len; i++) {
+        unsigned char c = (unsigned char)buf[i];
+        if (c == '<')
+            fputs("\\u003c", f);
+        else if (c == '>')
+            fputs("\\u003e", f);
+        else if (c == '&')
+            fputs("\\u0026", f);
+        else if (c == 0xe2 && i + 2 < len && (unsigned char)buf[i + 1] == 0x80 &&
+                 ((unsigned char)buf[i + 2] == 0xa8 ||
+                  (unsigned char)buf[i + 2] == 0xa9)) {
+            fputs((unsigned char)buf[i + 2] == 0xa8 ? "\\u2028" : "\\u2029", f);
+            i += 2;
+        } else
+            fputc(c, f);
+    }
+    free(buf);
+}
+
+/* A checked JSON text copied with '<', '>' and '&' (which valid JSON has
+ * only inside strings) as \u escapes. */
+static void json_raw(FILE *f, const char *s, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        char c = s[i];
+        if (c == '<')
+            fputs("\\u003c", f);
+        else if (c == '>')
+            fputs("\\u003e", f);
+        else if (c == '&')
+            fputs("\\u0026", f);
+        else
+            fputc(c, f);
+    }
+}
+
+void ko_report_html_text(FILE *f, const char *s)
+{
+    for (; s && *s; s++) {
+        switch (*s) {
+        case '&': fputs("&amp;", f); break;
+        case '<': fputs("&lt;", f); break;
+        case '>': fputs("&gt;", f); break;
+        case '"': fputs("&quot;", f); break;
+        case '\'': fputs("&#39;", f); break;
+        default: fputc(*s, f);
+        }
+    }
+}
+
+static void jnum(FILE *f, double v, int digits)
+{
+    if (!isfinite(v))
+        fputs("null", f);
+    else if (digits <= 0)
+        ko_json_num(f, v);
+    else
+        fprintf(f, "%.*g", digits, v);
+}
+
+/* Fixed point with 4 decimals (1 um in cm), trailing zeros cut. */
+static void jfix(FILE *f, double v)
+{
+    if (!isfinite(v)) {
+        fputs("null", f);
+        return;
+    }
+    char b[64];
+    snprintf(b, sizeof b, "%.4f", v);
+    char *e = b + strlen(b) - 1;
+    while (*e == '0')
+        *e-- = '\0';
+    if (*e == '.')
+        *e = '\0';
+    if (!strcmp(b, "-0"))
+        strcpy(b, "0");
+    fputs(b, f);
+}
+
+static void jkey(FILE *f, const char *k)
+{
+    ko_report_json_str(f, k);
+    fputc(':', f);
+}
+
+/* ------------------------------------------------------------ the page */
+
+static void page_begin(FILE *f, const char *title)
+{
+    fputs("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta "
+          "charset=\"utf-8\">\n<meta name=\"viewport\" "
+          "content=\"width=device-width, initial-scale=1\">\n<title>",
+          f);
+    ko_report_html_text(f, title);
+    fputs("</title>\n<style>\n", f);
+    fputs(ko_report_css, f);
+    fputs("</style>\n</head>\n<body>\n<div id=\"app\"><noscript>This "
+          "report needs JavaScript.</noscript></div>\n<script "
+          "id=\"ko-data\" type=\"application/json\">",
+          f);
+}
+
+static void page_end(FILE *f)
+{
+    fputs("</script>\n<script>\n", f);
+    fputs(ko_report_js, f);
+    fputs("</script>\n</body>\n</html>\n", f);
+}
+
+/* ------------------------------------------------------------ designs */
+
+static const char *const curve_names[] = {"ma_eff", "Fr", "Fpl", "alpha"};
+enum { NCURVE = 4 };
+
+static const char *column_unit(const ko_model_class *cls, int col)
+{
+    if (col >= KO_MAX_X)
+        return cls->out_units[col - KO_MAX_X];
+    if (col >= 0)
+        return cls->x_units[col];
+    return "deg";
+}
+
+static void emit_columns(FILE *f, const ko_model_class *cls)
+{
+    fputs("\"cols\":[", f);
+    for (int i = 0; i < NCURVE; i++) {
+        int col = ko_frames_column(cls, curve_names[i]);
+        fprintf(f, "%s{", i ? "," : "");
+        jkey(f, "name");
+        ko_report_json_str(f, curve_names[i]);
+        fputc(',', f);
+        jkey(f, "unit");
+        ko_report_json_str(f, col == -1 ? "" : column_unit(cls, col));
+        fputs("}", f);
+    }
+    fputs("]", f);
+}
+
+static void emit_theta(FILE *f, const ko_problem *p)
+{
+    fputs("\"theta\":[", f);
+    for (size_t k = 0; k < p->nframes; k++) {
+        if (k)
+            fputc(',', f);
+        jnum(f, p->theta[k], 8);
+    }
+    fputs("]", f);
+}
+
+static void emit_anim_frame(FILE *f, const ko_model *m, const ko_frame *a,
+                            int col_ma, int first)
+{
+    ko_hinged_pose ps;
+    int ok = a->converged &&
+             ko_hinged_pose_of(m, a->theta, a->fq, a->x, &ps) == KO_OK;
+    fputs(first ? "[" : ",[", f);
+    jnum(f, a->theta, 8);
+    fprintf(f, ",%d", ok);
+    if (ok) {
+        const double v[] = {
+            ps.patella_angle,   ps.patella_origin[0], ps.patella_origin[1],
+            ps.femur_origin[0], ps.femur_origin[1],   ps.quad[0][0],
+            ps.quad[0][1],      ps.quad[1][0],        ps.quad[1][1],
+            ps.lig[0][0],       ps.lig[0][1],         ps.lig[1][0],
+            ps.lig[1][1],       ps.contact[0],        ps.contact[1],
+            ps.Fq[0],           ps.Fq[1],             ps.Fpl[0],
+            ps.Fpl[1],          ps.Fr[0],             ps.Fr[1]};
+        for (size_t i = 0; i < sizeof v / sizeof v[0]; i++) {
+            fputc(',', f);
+            if (i >= 15) /* the forces (N) */
+                jnum(f, v[i], 5);
+            else
+                jfix(f, v[i]);
+        }
+        fputc(',', f);
+        jnum(f, col_ma == -1 ? (double)NAN : ko_frames_value(a, col_ma), 6);
+    }
+    fputc(',', f);
+    ko_report_json_str(f, ko_reason_token(a->reason));
+    fputc(']', f);
+}
+
+/* The animation of frames (model m): the two surfaces once, then a frame
+ * every `stride`, each [theta, ok, alpha, tx, ty, hinge, quadriceps origin
+ * and insertion, ligament origin and insertion, contact, Fq, Fpl, Fr
+ * (x, y each), ma_eff, reason]. */
+static int emit_anim(FILE *f, const ko_model *m, const ko_frame *fr, size_t n)
+{
+    double fem[2 * SURFACE_SAMPLES], pat[2 * SURFACE_SAMPLES];
+    if (ko_hinged_surface(m, 0, SURFACE_SAMPLES, fem) != KO_OK ||
+        ko_hinged_surface(m, 1, SURFACE_SAMPLES, pat) != KO_OK) {
+        fputs("null", f);
+        return KO_OK;
+    }
+    fputs("{\"fem\":[", f);
+    for (int k = 0; k < 2 * SURFACE_SAMPLES; k++) {
+        if (k)
+            fputc(',', f);
+        jfix(f, fem[k]);
+    }
+    fputs("],\"pat\":[", f);
+    for (int k = 0; k < 2 * SURFACE_SAMPLES; k++) {
+        if (k)
+            fputc(',', f);
+        jfix(f, pat[k]);
+    }
+    fputs("],\"f\":[", f);
+    int col_ma = ko_frames_column(m->cls, "ma_eff");
+    size_t stride = n > ANIM_FRAMES ? (n - 2) / (ANIM_FRAMES - 1) + 1 : 1;
+    for (size_t k = 0; k < n; k += stride) {
+        /* a failed frame inside the step is shown rather than skipped */
+        size_t pick = k;
+        for (size_t j = k; j < k + stride && j < n; j++)
+            if (!fr[j].converged || fr[j].reason != KO_REASON_OK) {
+                pick = j;
+                break;
+            }
+        emit_anim_frame(f, m, &fr[pick], col_ma, k == 0);
+        if (k + stride >= n && k != n - 1 && pick != n - 1)
+            emit_anim_frame(f, m, &fr[n - 1], col_ma, 0); /* the last angle */
+    }
+    fputs("]}", f);
+    return KO_OK;
+}
+
+/* One design: its label, variables, objectives, verdict, curves and (for
+ * a hinged model) animation. */
+static int emit_design(FILE *f, const ko_problem *p, const char *label,
+                       long long index, const double *v, const double *obj,
+                       const ko_design_eval *e, const ko_frame *fr,
+                       const ko_model *m)
+{
+    const ko_design_def *d = p->design;
+    fputc('{', f);
+    jkey(f, "label");
+    ko_report_json_str(f, label);
+    fprintf(f, ",\"index\":%lld", index);
+    if (d) {
+        fputs(",\"v\":[", f);
+        for (int j = 0; j < d->nvars; j++) {
+            if (j)
+                fputc(',', f);
+            jnum(f, v[j], 0);
+        }
+        fputs("],\"o\":[", f);
+        for (int j = 0; j < d->nobj; j++) {
+            if (j)
+                fputc(',', f);
+            jnum(f, obj[j], 0);
+        }
+        fputs("]", f);
+    }
+    if (e) {
+        fprintf(f, ",\"feasible\":%d,\"reason\":", e->feasible);
+        ko_report_json_str(f, ko_dreason_token(e->reason));
+        fputs(",\"detail\":", f);
+        ko_report_json_str(f, e->detail);
+    }
+    fputs(",\"c\":[", f);
+    for (int i = 0; i < NCURVE; i++) {
+        int col = ko_frames_column(p->cls, curve_names[i]);
+        fputs(i ? ",[" : "[", f);
+        for (size_t k = 0; k < p->nframes; k++) {
+            if (k)
+                fputc(',', f);
+            jnum(f, col == -1 || !fr[k].converged ? (double)NAN
+                                                  : ko_frames_value(&fr[k], col),
+                 5);
+        }
+        fputc(']', f);
+    }
+    fputs("],\"fail\":[", f);
+    int first = 1;
+    for (size_t k = 0; k < p->nframes; k++)
+        if (!fr[k].converged || fr[k].reason != KO_REASON_OK) {
+            fprintf(f, "%s[%zu,", first ? "" : ",", k);
+            ko_report_json_str(f, ko_reason_token(fr[k].reason));
+            fputc(',', f);
+            jnum(f, fr[k].fold_theta, 8);
+            fputc(']', f);
+            first = 0;
+        }
+    fputs("],\"anim\":", f);
+    if (m && m->cls == ko_hinged_class())
+        emit_anim(f, m, fr, p->nframes);
+    else
+        fputs("null", f);
+    fputc('}', f);
+    return KO_OK;
+}
+
+/* Evaluates design v of p (or, v NULL / no design, sweeps the problem's
+ * own model) and writes it; e receives the evaluation. */
+static int design_run(FILE *f, ko_problem *p, ko_design_ws *ws,
+                      const char *label, long long index, const double *v,
+                      ko_design_eval *e, char *err, size_t errlen)
+{
+    ko_model *m = NULL;
+    int st;
+    if (p->design && v) {
+        if ((st = ko_design_evaluate(p, v, ws, e)) != KO_OK) {
+            snprintf(err, errlen, "%s: evaluation failed: %s", label,
+                     ko_status_str(st));
+            return st;
+        }
+        double fq;
+        char msg[512] = "";
+        if (ko_design_model(p, v, &m, &fq, msg, sizeof msg) != KO_OK)
+            m = NULL; /* invalid geometry: drawn without an animation */
+        st = emit_design(f, p, label, index, v, e->obj, e,
+                         ko_design_ws_frames(ws), m);
+        ko_model_destroy(m);
+        return st;
+    }
+    ko_frame *fr = malloc(p->nframes * sizeof *fr);
+    if (!fr)
+        return KO_ERR_NOMEM;
+    if ((st = ko_problem_model(p, &m, err, errlen)) != KO_OK) {
+        free(fr);
+        return KO_ERR_INPUT;
+    }
+    st = ko_sweep_run(m, p->theta, NULL, p->fq, p->nframes, p->x0, p->weights,
+                      &p->solver, fr, NULL);
+    if (st != KO_OK) {
+        snprintf(err, errlen, "sweep failed: %s", ko_status_str(st));
+    } else {
+        st = emit_design(f, p, label, index, NULL, NULL, NULL, fr, m);
+    }
+    ko_model_destroy(m);
+    free(fr);
+    return st;
+}
+
+static const char *var_unit(const ko_problem *p, const ko_design_var *dv)
+{
+    if (dv->kind == KO_DVAR_MODE)
+        return "cm";
+    for (size_t i = 0; i < p->cls->nparams; i++)
+        if (!strcmp(p->cls->params[i].path, dv->key))
+            return p->cls->params[i].unit ? p->cls->params[i].unit : "";
+    return "";
+}
+
+static void emit_design_def(FILE *f, const ko_problem *p,
+                            const ko_design_eval *nominal)
+{
+    const ko_design_def *d = p->design;
+    double nom[KO_MAX_DVARS];
+    ko_design_nominal(p, nom);
+    fputs("\"vars\":[", f);
+    for (int j = 0; j < d->nvars; j++) {
+        fputs(j ? ",{" : "{", f);
+        jkey(f, "key");
+        ko_report_json_str(f, d->vars[j].key);
+        fputs(",\"lower\":", f);
+        jnum(f, d->vars[j].lower, 0);
+        fputs(",\"upper\":", f);
+        jnum(f, d->vars[j].upper, 0);
+        fputs(",\"nominal\":", f);
+        jnum(f, nom[j], 0);
+        fputs(",\"unit\":", f);
+        ko_report_json_str(f, var_unit(p, &d->vars[j]));
+        fputc('}', f);
+    }
+    fputs("],\"objs\":[", f);
+    for (int j = 0; j < d->nobj; j++) {
+        fputs(j ? ",{" : "{", f);
+        jkey(f, "name");
+        ko_report_json_str(f, d->obj[j].name);
+        fputs(",\"sense\":", f);
+        ko_report_json_str(f, d->obj[j].maximize ? "maximize" : "minimize");
+        fputs(",\"unit\":", f);
+        const char *u = column_unit(p->cls, d->obj[j].column);
+        char unit[48];
+        snprintf(unit, sizeof unit, "%s%s", d->obj[j].per_fq && !strcmp(u, "N") ? "" : u,
+                 d->obj[j].per_fq && strcmp(u, "N") ? "/N" : "");
+        ko_report_json_str(f, unit);
+        fputs(",\"nominal\":", f);
+        jnum(f, nominal ? nominal->obj[j] : (double)NAN, 0);
+        fputc('}', f);
+    }
+    fputs("]", f);
+}
+
+/* ------------------------------------------------------------ files */
+
+static int open_out(const char *out, ko_afile **af, char *err, size_t errlen)
+{
+    return ko_afile_open(out, af, err, errlen);
+}
+
+static int close_out(ko_afile *af, const char *out, ko_report_info *info,
+                     char *err, size_t errlen)
+{
+    int st = ko_afile_commit(af, err, errlen);
+    if (st != KO_OK)
+        return st;
+    struct stat sb;
+    if (info && stat(out, &sb) == 0)
+        info->bytes = (long)sb.st_size;
+    return KO_OK;
+}
+
+static char *path_join(const char *a, const char *b)
+{
+    size_t n = strlen(a) + strlen(b) + 2;
+    char *s = malloc(n);
+    if (s)
+        snprintf(s, n, "%s/%s", a, b);
+    return s;
+}
+
+static int is_regular(const char *path)
+{
+    struct stat sb;
+    return stat(path, &sb) == 0 && S_ISREG(sb.st_mode);
+}
+
+int ko_report_dir_kind(const char *dir)
+{
+    struct stat sb;
+    if (stat(dir, &sb) != 0 || !S_ISDIR(sb.st_mode))
+        return KO_REPORT_NONE;
+    char *a = path_join(dir, "run.json"), *b = path_join(dir, "pareto.csv");
+    char *c = path_join(dir, "summary.csv");
+    int k = KO_REPORT_NONE;
+    if (a && b && (is_regular(a) || is_regular(b)))
+        k = KO_REPORT_SEARCH;
+    else if (c && is_regular(c))
+        k = KO_REPORT_STUDY;
+    free(a);
+    free(b);
+    free(c);
+    return k;
+}
+
+/* ------------------------------------------------------------ search */
+
+typedef struct front_row {
+    long long index;
+    double v[KO_MAX_DVARS];
+    double o[KO_MAX_OBJ];
+} front_row;
+
+/* The design variables' and objectives' columns of a header. */
+static int map_header(const ko_design_def *d, char *const *h, size_t nh,
+                      int *vc, int *oc, const char *path, char *err,
+                      size_t errlen)
+{
+    for (int j = 0; j < d->nvars; j++)
+        if ((vc[j] = ko_csvr_col(h, nh, d->vars[j].key)) < 0) {
+            snprintf(err, errlen,
+                     "%s:1: no column '%s' (the problem's design variable): "
+                     "not a run of this problem",
+                     path, d->vars[j].key);
+            return KO_ERR_PARSE;
+        }
+    for (int j = 0; j < d->nobj; j++)
+        if ((oc[j] = ko_csvr_col(h, nh, d->obj[j].name)) < 0) {
+            snprintf(err, errlen,
+                     "%s:1: no column '%s' (the problem's objective): not a "
+                     "run of this problem",
+                     path, d->obj[j].name);
+            return KO_ERR_PARSE;
+        }
+    return KO_OK;
+}
+
+static int read_front(const char *path, const ko_design_def *d,
+                      front_row **rows, size_t *nrows, char *err,
+                      size_t errlen)
+{
+    ko_csvr r;
+    int st = ko_csvr_open(&r, path, err, errlen), got;
+    char **h = NULL;
+    size_t nh = 0, cap = 0;
+    *rows = NULL;
+    *nrows = 0;
+    if (st != KO_OK)
+        return KO_ERR_INPUT;
+    if ((got = ko_csvr_next(&r, err, errlen)) <= 0) {
+        if (got == 0)
+            snprintf(err, errlen, "%s: empty file (no header)", path);
+        st = KO_ERR_PARSE;
+        goto done;
+    }
+    nh = r.nf;
+    h = calloc(nh, sizeof *h);
+    if (!h) {
+        st = KO_ERR_NOMEM;
+        goto done;
+    }
+    for (size_t i = 0; i < nh; i++)
+        if (!(h[i] = strdup(r.f[i]))) {
+            st = KO_ERR_NOMEM;
+            goto done;
+        }
+    int vc[KO_MAX_DVARS], oc[KO_MAX_OBJ], ic = ko_csvr_col(h, nh, "index");
+    if ((st = map_header(d, h, nh, vc, oc, path, err, errlen)) != KO_OK)
+        goto done;
+    if (ic < 0) {
+        snprintf(err, errlen, "%s:1: no column 'index': not a pareto.csv",
+                 path);
+        st = KO_ERR_PARSE;
+        goto done;
+    }
+    while ((got = ko_csvr_next(&r, err, errlen)) > 0) {
+        if (r.nf == 1 && !r.f[0][0])
+            continue; /* a blank line */
+        if (r.nf != nh) {
+            snprintf(err, errlen, "%s:%d: %zu fields, the header has %zu",
+                     path, r.line, r.nf, nh);
+            st = KO_ERR_PARSE;
+            goto done;
+        }
+        if (*nrows == cap) {
+            cap = cap ? 2 * cap : 64;
+            front_row *nr = realloc(*rows, cap * sizeof *nr);
+            if (!nr) {
+                st = KO_ERR_NOMEM;
+                goto done;
+            }
+            *rows = nr;
+        }
+        front_row *fr = &(*rows)[*nrows];
+        double x;
+        if (ko_csvr_num(r.f[ic], &x) || !isfinite(x) || x < 0 ||
+            x != floor(x)) {
+            snprintf(err, errlen, "%s:%d: index: '%s' is not a design index",
+                     path, r.line, r.f[ic]);
+            st = KO_ERR_PARSE;
+            goto done;
+        }
+        fr->index = (long long)x;
+        for (int pass = 0; pass < 2; pass++) {
+            int n = pass ? d->nobj : d->nvars;
+            for (int j = 0; j < n; j++) {
+                int c = pass ? oc[j] : vc[j];
+                double *dst = pass ? &fr->o[j] : &fr->v[j];
+                if (ko_csvr_num(r.f[c], dst) || !isfinite(*dst)) {
+                    snprintf(err, errlen,
+                             "%s:%d: %s: '%s' is not a finite number", path,
+                             r.line, h[c], r.f[c]);
+                    st = KO_ERR_PARSE;
+                    goto done;
+                }
+            }
+        }
+        (*nrows)++;
+    }
+    if (got < 0)
+        st = KO_ERR_PARSE;
+done:
+    if (h)
+        for (size_t i = 0; i < nh; i++)
+            free(h[i]);
+    free(h);
+    ko_csvr_close(&r);
+    if (st != KO_OK) {
+        free(*rows);
+        *rows = NULL;
+        *nrows = 0;
+    }
+    return st;
+}
+
+/* The evaluations of evaluations.csv, sampled: feasible ones as
+ * [v..., o...], infeasible ones with finite objectives as [v..., o...,
+ * reason]; the counts per reason over every row. */
+typedef struct cloud {
+    size_t nrows, nfeas;
+    double *feas, *inf; /* rows of nvars + nobj (+ 1 reason) values */
+    size_t nf, ni, capf, capi;
+    int *inf_reason;
+    size_t counts[KO_DREASON_COUNT + 1]; /* + unknown tokens */
+} cloud;
+
+static int reason_of(const char *tok)
+{
+    for (int r = 0; r < KO_DREASON_COUNT; r++)
+        if (!strcmp(ko_dreason_token(r), tok))
+            return r;
+    return KO_DREASON_COUNT;
+}
+
+static int push(double **a, size_t *n, size_t *cap, const double *row,
+                size_t w)
+{
+    if (*n == *cap) {
+        size_t nc = *cap ? 2 * *cap : 1024;
+        double *na = realloc(*a, nc * w * sizeof *na);
+        if (!na)
+            return -1;
+        *a = na;
+        *cap = nc;
+    }
+    memcpy(*a + *n * w, row, w * sizeof *row);
+    (*n)++;
+    return 0;
+}
+
+static int read_cloud(const char *path, const ko_design_def *d, cloud *c,
+                      char *err, size_t errlen)
+{
+    ko_csvr r;
+    memset(c, 0, sizeof *c);
+    int st = ko_csvr_open(&r, path, err, errlen), got;
+    if (st != KO_OK)
+        return KO_ERR_INPUT;
+    char **h = NULL;
+    size_t nh = 0;
+    if ((got = ko_csvr_next(&r, err, errlen)) <= 0) {
+        if (got == 0)
+            snprintf(err, errlen, "%s: empty file (no header)", path);
+        ko_csvr_close(&r);
+        return KO_ERR_PARSE;
+    }
+    nh = r.nf;
+    h = calloc(nh, sizeof *h);
+    for (size_t i = 0; h && i < nh; i++)
+        h[i] = strdup(r.f[i]);
+    int vc[KO_MAX_DVARS], oc[KO_MAX_OBJ];
+    int fc = h ? ko_csvr_col(h, nh, "feasible") : -1;
+    int rc = h ? ko_csvr_col(h, nh, "reason") : -1;
+    st = h ? map_header(d, h, nh, vc, oc, path, err, errlen) : KO_ERR_NOMEM;
+    if (st == KO_OK && (fc < 0 || rc < 0)) {
+        snprintf(err, errlen,
+                 "%s:1: no column 'feasible' or 'reason': not an "
+                 "evaluations.csv",
+                 path);
+        st = KO_ERR_PARSE;
+    }
+    const size_t w = (size_t)(d->nvars + d->nobj) + 1;
+    double row[KO_MAX_DVARS + KO_MAX_OBJ + 1];
+    while (st == KO_OK && (got = ko_csvr_next(&r, err, errlen)) > 0) {
+        if (r.nf == 1 && !r.f[0][0])
+            continue;
+        if (r.nf != nh) {
+            snprintf(err, errlen, "%s:%d: %zu fields, the header has %zu",
+                     path, r.line, r.nf, nh);
+            st = KO_ERR_PARSE;
+            break;
+        }
+        int bad = 0, finite = 1;
+        for (int j = 0; j < d->nvars; j++)
+            bad |= ko_csvr_num(r.f[vc[j]], &row[j]);
+        for (int j = 0; j < d->nobj; j++) {
+            bad |= ko_csvr_num(r.f[oc[j]], &row[d->nvars + j]);
+            finite &= isfinite(row[d->nvars + j]) != 0;
+        }
+        int feas = !strcmp(r.f[fc], "1");
+        if (bad || (!feas && strcmp(r.f[fc], "0")) || (feas && !finite)) {
+            snprintf(err, errlen, "%s:%d: a malformed row (a number or the "
+                     "feasible flag)", path, r.line);
+            st = KO_ERR_PARSE;
+            break;
+        }
+        int reason = reason_of(r.f[rc]);
+        c->nrows++;
+        c->counts[reason]++;
+        row[w - 1] = reason;
+        if (feas) {
+            c->nfeas++;
+            if (push(&c->feas, &c->nf, &c->capf, row, w))
+                st = KO_ERR_NOMEM;
+        } else if (finite) {
+            if (push(&c->inf, &c->ni, &c->capi, row, w))
+                st = KO_ERR_NOMEM;
+        }
+    }
+    if (st == KO_OK && got < 0)
+        st = KO_ERR_PARSE;
+    for (size_t i = 0; h && i < nh; i++)
+        free(h[i]);
+    free(h);
+    ko_csvr_close(&r);
+    return st;
+}
+
+static void emit_cloud_rows(FILE *f, const double *a, size_t n, size_t w,
+                            size_t cap, int with_reason)
+{
+    size_t stride = n > cap ? (n + cap - 1) / cap : 1;
+    int first = 1;
+    for (size_t i = 0; i < n; i += stride) {
+        const double *row = a + i * w;
+        fputs(first ? "[" : ",[", f);
+        first = 0;
+        for (size_t j = 0; j + 1 < w; j++) {
+            if (j)
+                fputc(',', f);
+            jnum(f, row[j], 6);
+        }
+        if (with_reason) {
+            fputc(',', f);
+            int r = (int)row[w - 1];
+            ko_report_json_str(f, r < KO_DREASON_COUNT ? ko_dreason_token(r)
+                                                       : "other");
+        }
+        fputc(']', f);
+    }
+}
+
+/* The problem file of a run: as run.json names it (relative to the
+ * current directory), else relative to dir and its parents. */
+static char *find_problem(const char *dir, const char *named)
+{
+    if (is_regular(named) || named[0] == '/')
+        return strdup(named);
+    const char *ups[] = {"", "..", "../..", "../../.."};
+    for (size_t i = 0; i < sizeof ups / sizeof ups[0]; i++) {
+        size_t n = strlen(dir) + strlen(named) + 16;
+        char *s = malloc(n);
+        if (!s)
+            return NULL;
+        snprintf(s, n, "%s/%s%s%s", dir, ups[i], *ups[i] ? "/" : "", named);
+        if (is_regular(s))
+            return s;
+        free(s);
+    }
+    return strdup(named);
+}
+
+int ko_report_search(const char *dir, const char *problem, const char *out,
+                     ko_report_info *info, char *err, size_t errlen)
+{
+    ko_report_info dummy;
+    if (!info)
+        info = &dummy;
+    memset(info, 0, sizeof *info);
+    char *runp = path_join(dir, "run.json"), *parp = path_join(dir, "pareto.csv");
+    char *evp = path_join(dir, "evaluations.csv");
+    char *text = NULL, *probpath = NULL;
+    front_row *rows = NULL;
+    size_t nrows = 0;
+    cloud cl;
+    memset(&cl, 0, sizeof cl);
+    ko_problem *p = NULL;
+    ko_design_ws *ws = NULL;
+    ko_afile *af = NULL;
+    int st = KO_ERR_NOMEM;
+    if (!runp || !parp || !evp)
+        goto done;
+    if (ko_report_dir_kind(dir) != KO_REPORT_SEARCH) {
+        snprintf(err, errlen,
+                 "%s: not a search directory (no run.json or pareto.csv: "
+                 "kneeopt optimize writes them)",
+                 dir);
+        st = KO_ERR_INPUT;
+        goto done;
+    }
+    /* run.json: checked JSON, embedded whole; its problem file named */
+    size_t len = 0;
+    int errnum = 0;
+    const char *verb = NULL;
+    char why[256] = "";
+    st = ko_infile_read(runp, 1u << 20, "a run record", &text, &len, &errnum,
+                        &verb, why, sizeof why);
+    if (st != KO_OK) {
+        if (errnum)
+            snprintf(err, errlen, "%s: cannot %s: %s", runp, verb,
+                     strerror(errnum));
+        else
+            snprintf(err, errlen, "%s %s", runp, why);
+        st = st == KO_ERR_NOMEM ? st : KO_ERR_INPUT;
+        goto done;
+    }
+    size_t at = 0, b, e;
+    if (ko_jscan_check(text, len, &at) != 0) {
+        snprintf(err, errlen, "%s: damaged: not valid JSON at byte %zu", runp,
+                 at);
+        st = KO_ERR_PARSE;
+        goto done;
+    }
+    char named[1024];
+    if (ko_jscan_get(text, len, "problem", &b, &e) != 0 ||
+        ko_jscan_string(text, b, e, named, sizeof named) != 0 || !*named) {
+        snprintf(err, errlen, "%s: no \"problem\" (the problem file): not a "
+                 "run record", runp);
+        st = KO_ERR_PARSE;
+        goto done;
+    }
+    probpath = problem ? strdup(problem) : find_problem(dir, named);
+    if (!probpath) {
+        st = KO_ERR_NOMEM;
+        goto done;
+    }
+    if ((st = ko_problem_load(probpath, NULL, 0, &p, err, errlen)) != KO_OK) {
+        if (!problem && !is_regular(probpath)) {
+            snprintf(err, errlen,
+                     "%s names the problem file %s, which is not found (from "
+                     "here, nor from %s): give it with --problem FILE",
+                     runp, named, dir);
+        }
+        st = st == KO_ERR_NOMEM ? st : KO_ERR_INPUT;
+        goto done;
+    }
+    if (!p->design) {
+        snprintf(err, errlen, "%s: no `design:` section: not the problem of a "
+                 "search", probpath);
+        st = KO_ERR_INPUT;
+        goto done;
+    }
+    if (ko_jscan_get(text, len, "problem_hash", &b, &e) == 0) {
+        char hash[64], mine[32];
+        snprintf(mine, sizeof mine, "%016llx", p->hash);
+        if (ko_jscan_string(text, b, e, hash, sizeof hash) == 0 &&
+            strcmp(hash, mine))
+            snprintf(info->note, sizeof info->note,
+                     "%s has changed since the run (hash %s, the run's %s): "
+                     "curves and animation are of the problem as it is now",
+                     probpath, mine, hash);
+    }
+    if ((st = read_front(parp, p->design, &rows, &nrows, err, errlen)) !=
+        KO_OK)
+        goto done;
+    int have_cloud = is_regular(evp);
+    if (have_cloud &&
+        (st = read_cloud(evp, p->design, &cl, err, errlen)) != KO_OK)
+        goto done;
+
+    ko_design_eval nominal;
+    if ((st = ko_design_prepare(p, &nominal, err, errlen)) != KO_OK) {
+        st = KO_ERR_INPUT;
+        goto done;
+    }
+    if ((st = ko_design_ws_create(p, &ws)) != KO_OK)
+        goto done;
+    if ((st = open_out(out, &af, err, errlen)) != KO_OK)
+        goto done;
+    FILE *f = ko_afile_stream(af);
+    char title[256];
+    snprintf(title, sizeof title, "kneeopt report: %s", p->name);
+    page_begin(f, title);
+    const ko_design_def *d = p->design;
+    fputs("{\"kind\":\"search\",\"title\":", f);
+    ko_report_json_str(f, title);
+    fputs(",\"version\":", f);
+    ko_report_json_str(f, KO_VERSION_STRING);
+    fputs(",\"dir\":", f);
+    ko_report_json_str(f, dir);
+    fputs(",\"problem\":", f);
+    ko_report_json_str(f, probpath);
+    fputs(",\"note\":", f);
+    ko_report_json_str(f, info->note);
+    fputs(",\"run\":", f);
+    json_raw(f, text, len);
+    fputc(',', f);
+    emit_design_def(f, p, &nominal);
+    fputc(',', f);
+    emit_columns(f, p->cls);
+    fputc(',', f);
+    emit_theta(f, p);
+    fputs(",\"nominal\":", f);
+    double nom[KO_MAX_DVARS];
+    ko_design_nominal(p, nom);
+    ko_design_eval ev;
+    if ((st = design_run(f, p, ws, "nominal", -1, nom, &ev, err, errlen)) !=
+        KO_OK)
+        goto done;
+    fputs(",\"front\":[", f);
+    size_t mismatch = 0;
+    size_t nshow = nrows > MAX_FRONT ? MAX_FRONT : nrows;
+    for (size_t i = 0; i < nshow; i++) {
+        char label[64];
+        snprintf(label, sizeof label, "design %lld", rows[i].index);
+        if (i)
+            fputc(',', f);
+        if ((st = design_run(f, p, ws, label, rows[i].index, rows[i].v, &ev,
+                             err, errlen)) != KO_OK)
+            goto done;
+        for (int j = 0; j < d->nobj; j++)
+            if (!(fabs(ev.obj[j] - rows[i].o[j]) <=
+                  1e-9 * (1.0 + fabs(rows[i].o[j]))))
+                mismatch++;
+        info->recomputed++;
+    }
+    fputs("],\"front_rows\":[", f);
+    /* every row's objectives as pareto.csv has them (the points drawn) */
+    for (size_t i = 0; i < nrows; i++) {
+        fprintf(f, "%s[%lld", i ? "," : "", rows[i].index);
+        for (int j = 0; j < d->nobj; j++) {
+            fputc(',', f);
+            jnum(f, rows[i].o[j], 0);
+        }
+        fputc(']', f);
+    }
+    fputs("]", f);
+    if (mismatch && !info->note[0])
+        snprintf(info->note, sizeof info->note,
+                 "%zu objective values of pareto.csv differ from a "
+                 "re-evaluation with %s: the problem file may have changed "
+                 "since the run",
+                 mismatch, probpath);
+    fputs(",\"note2\":", f);
+    ko_report_json_str(f, mismatch ? info->note : "");
+    fputs(",\"cloud\":", f);
+    if (have_cloud) {
+        const size_t w = (size_t)(d->nvars + d->nobj) + 1;
+        fprintf(f, "{\"rows\":%zu,\"feasible_rows\":%zu,\"feasible\":[",
+                cl.nrows, cl.nfeas);
+        emit_cloud_rows(f, cl.feas, cl.nf, w, CLOUD_FEASIBLE, 0);
+        fputs("],\"infeasible\":[", f);
+        emit_cloud_rows(f, cl.inf, cl.ni, w, CLOUD_INFEASIBLE, 1);
+        fputs("],\"counts\":{", f);
+        int first = 1;
+        for (int r = 1; r <= KO_DREASON_COUNT; r++)
+            if (cl.counts[r]) {
+                fprintf(f, "%s", first ? "" : ",");
+                jkey(f, r < KO_DREASON_COUNT ? ko_dreason_token(r) : "other");
+                fprintf(f, "%zu", cl.counts[r]);
+                first = 0;
+            }
+        fputs("}}", f);
+        info->cloud = (cl.nf > CLOUD_FEASIBLE ? CLOUD_FEASIBLE : cl.nf) +
+                      (cl.ni > CLOUD_INFEASIBLE ? CLOUD_INFEASIBLE : cl.ni);
+    } else {
+        fputs("null", f);
+    }
+    fputs("}", f);
+    page_end(f);
+    info->designs = nrows;
+    st = close_out(af, out, info, err, errlen);
+    af = NULL;
+done:
+    if (af)
+        ko_afile_abort(af);
+    ko_design_ws_destroy(ws);
+    ko_problem_destroy(p);
+    free(cl.feas);
+    free(cl.inf);
+    free(rows);
+    free(text);
+    free(probpath);
+    free(runp);
+    free(parp);
+    free(evp);
+    return st;
+}
+
+/* ------------------------------------------------------------ study */
+
+/* One case file's theta and curve columns, written as a design. */
+static int emit_case(FILE *f, const char *path, const char *label,
+                     long long index, char *err, size_t errlen)
+{
+    ko_csvr r;
+    int st = ko_csvr_open(&r, path, err, errlen), got;
+    if (st != KO_OK)
+        return KO_ERR_INPUT;
+    if ((got = ko_csvr_next(&r, err, errlen)) <= 0) {
+        if (!got)
+            snprintf(err, errlen, "%s: empty file (no header)", path);
+        ko_csvr_close(&r);
+        return KO_ERR_PARSE;
+    }
+    int tc = ko_csvr_col(r.f, r.nf, "theta");
+    int cc = ko_csvr_col(r.f, r.nf, "converged");
+    int rc = ko_csvr_col(r.f, r.nf, "reason");
+    int col[NCURVE];
+    size_t nh = r.nf;
+    for (int i = 0; i < NCURVE; i++)
+        col[i] = ko_csvr_col(r.f, r.nf, curve_names[i]);
+    if (tc < 0 || cc < 0) {
+        snprintf(err, errlen, "%s:1: no column 'theta' or 'converged': not "
+                 "a sweep's curves", path);
+        ko_csvr_close(&r);
+        return KO_ERR_PARSE;
+    }
+    double *val = NULL;
+    size_t n = 0, cap = 0;
+    char *fails = NULL;
+    size_t flen = 0;
+    FILE *fl = open_memstream(&fails, &flen);
+    if (!fl) {
+        ko_csvr_close(&r);
+        return KO_ERR_NOMEM;
+    }
+    st = KO_OK;
+    while ((got = ko_csvr_next(&r, err, errlen)) > 0) {
+        if (r.nf != nh) {
+            snprintf(err, errlen, "%s:%d: %zu fields, the header has %zu",
+                     path, r.line, r.nf, nh);
+            st = KO_ERR_PARSE;
+            break;
+        }
+        double row[NCURVE + 1];
+        int bad = ko_csvr_num(r.f[tc], &row[0]) || !isfinite(row[0]);
+        for (int i = 0; i < NCURVE; i++)
+            if (col[i] < 0)
+                row[i + 1] = NAN;
+            else
+                bad |= ko_csvr_num(r.f[col[i]], &row[i + 1]);
+        if (bad) {
+            snprintf(err, errlen, "%s:%d: a field is not a number", path,
+                     r.line);
+            st = KO_ERR_PARSE;
+            break;
+        }
+        int conv = !strcmp(r.f[cc], "1");
+        if (!conv || (rc >= 0 && strcmp(r.f[rc], "ok"))) {
+            fprintf(fl, "%s[%zu,", flen || ftell(fl) ? "," : "", n);
+            ko_report_json_str(fl, rc >= 0 ? r.f[rc] : "not_converged");
+            fputs(",null]", fl);
+        }
+        if (!conv)
+            for (int i = 1; i <= NCURVE; i++)
+                row[i] = NAN;
+        if (push(&val, &n, &cap, row, NCURVE + 1)) {
+            st = KO_ERR_NOMEM;
+            break;
+        }
+    }
+    if (st == KO_OK && got < 0)
+        st = KO_ERR_PARSE;
+    fclose(fl);
+    ko_csvr_close(&r);
+    if (st == KO_OK) {
+        fputs("{\"label\":", f);
+        ko_report_json_str(f, label);
+        fprintf(f, ",\"index\":%lld,\"theta\":[", index);
+        for (size_t k = 0; k < n; k++) {
+            if (k)
+                fputc(',', f);
+            jnum(f, val[k * (NCURVE + 1)], 8);
+        }
+        fputs("],\"c\":[", f);
+        for (int i = 0; i < NCURVE; i++) {
+            fputs(i ? ",[" : "[", f);
+            for (size_t k = 0; k < n; k++) {
+                if (k)
+                    fputc(',', f);
+                jnum(f, val[k * (NCURVE + 1) + 1 + i], 6);
+            }
+            fputc(']', f);
+        }
+        fputs("],\"fail\":[", f);
+        if (fails)
+            fputs(fails, f);
+        fputs("],\"anim\":null}", f);
+    }
+    free(fails);
+    free(val);
+    return st;
+}
+
+int ko_report_study(const char *dir, const char *out, ko_report_info *info,
+                    char *err, size_t errlen)
+{
+    ko_report_info dummy;
+    if (!info)
+        info = &dummy;
+    memset(info, 0, sizeof *info);
+    char *sum = path_join(dir, "summary.csv");
+    ko_afile *af = NULL;
+    ko_csvr r;
+    memset(&r, 0, sizeof r);
+    int st = KO_ERR_NOMEM, got;
+    char **h = NULL;
+    size_t nh = 0;
+    if (!sum)
+        goto done;
+    if ((st = ko_csvr_open(&r, sum, err, errlen)) != KO_OK) {
+        st = KO_ERR_INPUT;
+        goto done;
+    }
+    if ((got = ko_csvr_next(&r, err, errlen)) <= 0) {
+        if (!got)
+            snprintf(err, errlen, "%s: empty file (no header)", sum);
+        st = KO_ERR_PARSE;
+        goto done;
+    }
+    nh = r.nf;
+    h = calloc(nh, sizeof *h);
+    if (!h) {
+        st = KO_ERR_NOMEM;
+        goto done;
+    }
+    for (size_t i = 0; i < nh; i++)
+        if (!(h[i] = strdup(r.f[i]))) {
+            st = KO_ERR_NOMEM;
+            goto done;
+        }
+    int casec = ko_csvr_col(h, nh, "case"), filec = ko_csvr_col(h, nh, "file");
+    int framesc = ko_csvr_col(h, nh, "frames");
+    if (casec != 0 || filec < 0 || framesc < 1) {
+        snprintf(err, errlen, "%s:1: not a study summary (its columns start "
+                 "with case, the varied keys, frames; and it has file)", sum);
+        st = KO_ERR_PARSE;
+        goto done;
+    }
+    if ((st = open_out(out, &af, err, errlen)) != KO_OK)
+        goto done;
+    FILE *f = ko_afile_stream(af);
+    const char *base = strrchr(dir, '/');
+    char title[256];
+    snprintf(title, sizeof title, "kneeopt study report: %s",
+             base && base[1] ? base + 1 : dir);
+    page_begin(f, title);
+    fputs("{\"kind\":\"study\",\"title\":", f);
+    ko_report_json_str(f, title);
+    fputs(",\"version\":", f);
+    ko_report_json_str(f, KO_VERSION_STRING);
+    fputs(",\"dir\":", f);
+    ko_report_json_str(f, dir);
+    /* the varied keys: the columns between case and frames, values and
+     * their offsets from the base */
+    fputs(",\"keys\":[", f);
+    int nk = 0;
+    for (int i = 1; i < framesc; i++) {
+        size_t l = strlen(h[i]);
+        if (l > 7 && !strcmp(h[i] + l - 7, "_offset"))
+            continue;
+        fprintf(f, "%s", nk ? "," : "");
+        ko_report_json_str(f, h[i]);
+        nk++;
+    }
+    fputs("],\"summary_cols\":[", f);
+    for (size_t i = 0; i < nh; i++) {
+        if (i)
+            fputc(',', f);
+        ko_report_json_str(f, h[i]);
+    }
+    fputs("],\"cols\":[", f);
+    for (int i = 0; i < NCURVE; i++) {
+        fprintf(f, "%s{\"name\":", i ? "," : "");
+        ko_report_json_str(f, curve_names[i]);
+        fprintf(f, ",\"unit\":\"%s\"}", i == 0 ? "cm" : i == 3 ? "deg" : "N");
+    }
+    fputs("],\"cases\":[", f);
+    size_t ncase = 0;
+    while ((got = ko_csvr_next(&r, err, errlen)) > 0) {
+        if (r.nf == 1 && !r.f[0][0])
+            continue;
+        if (r.nf != nh) {
+            snprintf(err, errlen, "%s:%d: %zu fields, the header has %zu",
+                     sum, r.line, r.nf, nh);
+            st = KO_ERR_PARSE;
+            goto done;
+        }
+        double x;
+        if (ko_csvr_num(r.f[casec], &x) || !isfinite(x) || x < 0 ||
+            x != floor(x)) {
+            snprintf(err, errlen, "%s:%d: case: '%s' is not a case number",
+                     sum, r.line, r.f[casec]);
+            st = KO_ERR_PARSE;
+            goto done;
+        }
+        const char *file = r.f[filec];
+        if (!*file || strchr(file, '/') || !strcmp(file, "..")) {
+            snprintf(err, errlen, "%s:%d: file: '%s' is not a case file of "
+                     "this directory", sum, r.line, file);
+            st = KO_ERR_PARSE;
+            goto done;
+        }
+        fprintf(f, "%s{\"row\":[", ncase ? "," : "");
+        for (size_t i = 0; i < nh; i++) {
+            if (i)
+                fputc(',', f);
+            double v;
+            if (i != (size_t)filec && !ko_csvr_num(r.f[i], &v))
+                jnum(f, v, 0);
+            else
+                ko_report_json_str(f, r.f[i]);
+        }
+        fputs("],\"curves\":", f);
+        char *cp = path_join(dir, file);
+        char label[64];
+        snprintf(label, sizeof label, "case %lld", (long long)x);
+        if (!cp) {
+            st = KO_ERR_NOMEM;
+            goto done;
+        }
+        if (is_regular(cp)) {
+            st = emit_case(f, cp, label, (long long)x, err, errlen);
+        } else {
+            fputs("null", f); /* a failed case keeps no file */
+            st = KO_OK;
+        }
+        free(cp);
+        if (st != KO_OK)
+            goto done;
+        fputc('}', f);
+        ncase++;
+    }
+    if (got < 0) {
+        st = KO_ERR_PARSE;
+        goto done;
+    }
+    fputs("]}", f);
+    page_end(f);
+    info->designs = ncase;
+    st = close_out(af, out, info, err, errlen);
+    af = NULL;
+done:
+    if (af)
+        ko_afile_abort(af);
+    if (h)
+        for (size_t i = 0; i < nh; i++)
+            free(h[i]);
+    free(h);
+    ko_csvr_close(&r);
+    free(sum);
+    return st;
+}
+
+/* ------------------------------------------------------------ animate */
+
+int ko_report_animate(ko_problem *p, const double *v, const char *title,
+                      const char *out, ko_report_info *info, char *err,
+                      size_t errlen)
+{
+    ko_report_info dummy;
+    if (!info)
+        info = &dummy;
+    memset(info, 0, sizeof *info);
+    if (p->cls != ko_hinged_class()) {
+        snprintf(err, errlen,
+                 "%s: model %s: the animation draws the hinged model only "
+                 "(the natural knee's drawing is not written yet)",
+                 p->path, p->cls->name);
+        return KO_ERR_INPUT;
+    }
+    ko_design_ws *ws = NULL;
+    ko_afile *af = NULL;
+    int st;
+    if (p->design && v) {
+        if ((st = ko_design_prepare(p, NULL, err, errlen)) != KO_OK)
+            return KO_ERR_INPUT;
+        if ((st = ko_design_ws_create(p, &ws)) != KO_OK)
+            return st;
+    }
+    if ((st = open_out(out, &af, err, errlen)) != KO_OK)
+        goto done;
+    FILE *f = ko_afile_stream(af);
+    page_begin(f, title);
+    fputs("{\"kind\":\"animate\",\"title\":", f);
+    ko_report_json_str(f, title);
+    fputs(",\"version\":", f);
+    ko_report_json_str(f, KO_VERSION_STRING);
+    fputs(",\"problem\":", f);
+    ko_report_json_str(f, p->path);
+    fputc(',', f);
+    emit_columns(f, p->cls);
+    fputc(',', f);
+    emit_theta(f, p);
+    if (p->design && v) {
+        fputc(',', f);
+        emit_design_def(f, p, NULL);
+    }
+    fputs(",\"nominal\":", f);
+    ko_design_eval e;
+    if ((st = design_run(f, p, ws, title, -1, v, &e, err, errlen)) != KO_OK)
+        goto done;
+    fputs("}", f);
+    page_end(f);
+    info->designs = 1;
+    st = close_out(af, out, info, err, errlen);
+    af = NULL;
+done:
+    if (af)
+        ko_afile_abort(af);
+    ko_design_ws_destroy(ws);
+    return st;
+}

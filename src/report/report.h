@@ -1,0 +1,63 @@
+/*
+ * report/report.h - private: the HTML report of a search or a study and
+ * the animation of one design (kneeopt report, kneeopt animate).
+ *
+ * Each writes one self-contained HTML file: the page's script and style
+ * (src/report/assets/, embedded into the library at build time) and the
+ * data as one JSON document in a <script type="application/json"> block,
+ * every string escaped so that no byte of it can close the block.  Nothing
+ * is fetched when the page is opened.
+ */
+#ifndef KO_REPORT_REPORT_H
+#define KO_REPORT_REPORT_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+#include "kneeopt/problem.h"
+
+/* What a directory holds. */
+enum { KO_REPORT_NONE = 0, KO_REPORT_SEARCH = 1, KO_REPORT_STUDY = 2 };
+int ko_report_dir_kind(const char *dir);
+
+/* Figures of a report written, for the command's summary. */
+typedef struct ko_report_info {
+    size_t designs;   /* designs drawn (front, or cases of a study) */
+    size_t cloud;     /* other evaluations drawn (a sample) */
+    size_t recomputed;/* designs swept again for curves and animation */
+    long bytes;       /* size of the HTML file */
+    char note[512];   /* a warning for the user, or "" */
+} ko_report_info;
+
+/*
+ * The report of the search in dir (pareto.csv, run.json, evaluations.csv
+ * when kept) into the HTML file out.  problem: the design problem file, or
+ * NULL to take the one run.json names (looked up as written, then from
+ * dir and its parents).  Returns KO_OK; KO_ERR_INPUT / KO_ERR_PARSE with a
+ * message naming the file (and line) for a directory that is not a run or
+ * a damaged file; KO_ERR_IO when out cannot be written; KO_ERR_NOMEM.
+ */
+int ko_report_search(const char *dir, const char *problem, const char *out,
+                     ko_report_info *info, char *err, size_t errlen);
+
+/* The report of the study in dir (summary.csv, case_NNN.csv). */
+int ko_report_study(const char *dir, const char *out, ko_report_info *info,
+                    char *err, size_t errlen);
+
+/*
+ * The animation of one design of problem p (a hinged model) into out:
+ * v its design vector (p->design->nvars values) or NULL for the problem's
+ * own parameters; title names it.  Returns KO_OK, KO_ERR_INPUT for a model
+ * that cannot be drawn (natural knee), KO_ERR_IO, KO_ERR_NOMEM.
+ */
+int ko_report_animate(ko_problem *p, const double *v, const char *title,
+                      const char *out, ko_report_info *info, char *err,
+                      size_t errlen);
+
+/* JSON string for embedding in HTML: as ko_json_str, and '<', '>', '&',
+ * U+2028 and U+2029 written as \u escapes. */
+void ko_report_json_str(FILE *f, const char *s);
+/* Text for HTML element content or an attribute value: &<>"' escaped. */
+void ko_report_html_text(FILE *f, const char *s);
+
+#endif
