@@ -186,6 +186,20 @@ if(KNEEOPT_BUILD_TESTS)
            COMMAND bash ${PROJECT_SOURCE_DIR}/tests/fuzz/cli_contract.sh
                    $<TARGET_FILE:kneeopt_exe>)
   set_tests_properties(cli_contract PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+  # The report in a browser (tests/browser/report_test.mjs): Debian's
+  # chromium driven by playwright-core; skipped (exit 77) when chromium or
+  # tests/browser/node_modules is absent (./setup.sh --browser installs them).
+  find_program(KNEEOPT_NODE node)
+  if(KNEEOPT_NODE)
+    add_test(NAME browser_report
+             COMMAND ${KNEEOPT_NODE} ${PROJECT_SOURCE_DIR}/tests/browser/report_test.mjs
+                     $<TARGET_FILE:kneeopt_exe> ${PROJECT_SOURCE_DIR}
+                     ${PROJECT_BINARY_DIR}/browser_report)
+  else()
+    add_test(NAME browser_report COMMAND sh -c "echo 'SKIP: no node'; exit 77")
+  endif()
+  set_tests_properties(browser_report PROPERTIES SKIP_RETURN_CODE 77
+                       ENVIRONMENT "OMP_NUM_THREADS=2" TIMEOUT 120)
 endif()
 
 # ---------------------------------------------------------------- fuzz

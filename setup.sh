@@ -1,19 +1,34 @@
 #!/usr/bin/env bash
 # Installs kneeopt's Debian dependencies (if missing) and builds it in
 # ./build.  Safe to run again: it only installs what is missing and
-# rebuilds what changed.  Usage: ./setup.sh [--sanitizers] [extra cmake -D options]
+# rebuilds what changed.
+# Usage: ./setup.sh [--sanitizers] [--browser] [extra cmake -D options]
 #   --sanitizers  also installs what the sanitizer and fuzz builds need
 #                 (clang, libomp with archer, clang's sanitizer runtimes
 #                 and libFuzzer; see README "Sanitizers and fuzzing")
+#   --browser     also installs what the report's browser test needs:
+#                 Debian's chromium, node and npm (unless node and npm are
+#                 already there), and tests/browser's pinned npm packages
+#                 (npm ci: playwright-core, which downloads no browser)
 set -euo pipefail
 cd "$(dirname "$0")"
 
 PACKAGES="gcc make cmake pkg-config libyaml-dev libcmocka-dev libcminpack-dev
   libnlopt-dev coinor-libipopt-dev zlib1g-dev libexpat1-dev libmatio-dev"
-if [ "${1:-}" = "--sanitizers" ]; then
-  PACKAGES="$PACKAGES clang libomp-dev libclang-rt-dev"
-  shift
-fi
+BROWSER=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --sanitizers) PACKAGES="$PACKAGES clang libomp-dev libclang-rt-dev"; shift ;;
+    --browser)
+      BROWSER=1
+      PACKAGES="$PACKAGES chromium"
+      # node and npm: Debian's, unless a node with npm is installed already
+      command -v node >/dev/null && command -v npm >/dev/null \
+        || PACKAGES="$PACKAGES nodejs npm"
+      shift ;;
+    *) break ;;
+  esac
+done
 
 missing=""
 for p in $PACKAGES; do
@@ -30,3 +45,6 @@ fi
 
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
 cmake --build build -j"$(nproc)"
+if [ "$BROWSER" = 1 ]; then
+  (cd tests/browser && npm ci --no-audit --no-fund --loglevel=error)
+fi
