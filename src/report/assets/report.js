@@ -347,7 +347,7 @@
     var pcBox = el('div');
     fs.appendChild(pcBox);
 
-    var reasonColors = ['#d62728', '#9467bd', '#8c564b', '#e377c2', '#bcbd22', '#17becf', '#7f7f7f', '#ff7f0e'];
+    var reasonColors = ['#ff7f0e', '#9467bd', '#8c564b', '#e377c2', '#bcbd22', '#17becf', '#7f7f7f', '#ff7f0e'];
     var counts = (D.cloud && D.cloud.counts) || R.infeasible || {};
     var reasons = Object.keys(counts);
     function rcolor(r) { var i = reasons.indexOf(r); return reasonColors[(i < 0 ? 0 : i) % reasonColors.length]; }
@@ -418,7 +418,7 @@
       if (O.length < 3) return;
       pcBox.textContent = '';
       pcBox.appendChild(el('h2', {text: 'Parallel coordinates (every objective; the selected design in orange)'}));
-      var w = 680, h = 260, m = 40;
+      var w = 680, h = 260, m = 70;
       var s = sv('svg', {width: w, height: h, id: 'parallel'}, pcBox);
       var rng = O.map(function (o, j) { return extent(D.front_rows.map(function (r) { return r[1 + j]; }).concat([o.nominal])); });
       var X = function (j) { return m + j * (w - 2 * m) / (O.length - 1); };
@@ -448,12 +448,12 @@
     ss.appendChild(selHead);
     curveBox = el('div', {id: 'curves'});
     ss.appendChild(curveBox);
-    var vs = section('Variables against their bounds', 'bounds');
-    var boundsBox = el('div');
-    vs.appendChild(boundsBox);
     var as = section('The knee in motion (selected design)', 'anim');
     var animBox = el('div');
     as.appendChild(animBox);
+    var vs = section('Variables against their bounds', 'bounds');
+    var boundsBox = el('div');
+    vs.appendChild(boundsBox);
 
     function drawBounds() {
       boundsBox.textContent = '';
@@ -520,7 +520,7 @@
     cases.forEach(function (c, i) { sel.appendChild(el('option', {value: i, text: label(c)})); });
     var prev = el('button', {type: 'button', text: '\u25c0'}), next = el('button', {type: 'button', text: '\u25b6'});
     ss.appendChild(el('div', {'class': 'controls'}, [prev, sel, next]));
-    var info = el('div', {'class': 'readout'});
+    var info = el('div', {'class': 'readout', style: 'column-count:3;column-gap:24px'});
     ss.appendChild(info);
     var box = el('div', {id: 'curves'});
     ss.appendChild(box);
@@ -529,7 +529,10 @@
       var c = cases[i];
       sel.value = i;
       var t = '';
-      cols.forEach(function (k, j) { if (j && k !== 'file') t += k + ' = ' + (typeof c.row[j] === 'number' ? fmt(c.row[j], 6) : c.row[j]) + '\n'; });
+      cols.forEach(function (k, j) {
+        var v = c.row[j];
+        if (j && k !== 'file') t += k + ' = ' + (typeof v === 'number' || v === null ? fmt(v, 6) : v) + '\n';
+      });
       info.textContent = t;
       drawCurves(box, null, c.curves, cases[0].curves && i !== 0 ? cases[0].curves : null, all);
     }
