@@ -220,6 +220,7 @@ static const char usage_optimize[] =
     "                    objectives; with three or more a projection: points\n"
     "                    and a note; docs/plots.md)\n"
     "  curves/           each Pareto design's sweep (design_INDEX.csv)\n"
+    "`kneeopt report DIR` makes one HTML page of them (docs/report.md).\n"
     "A row of pareto.csv or evaluations.csv re-evaluates exactly with\n"
     "`kneeopt evaluate DESIGN_PROBLEM --set KEY=VALUE...`.  Results are\n"
     "identical for any thread count, and a resumed run ends as an\n"
