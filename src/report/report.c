@@ -624,6 +624,7 @@ typedef struct cloud {
     size_t nf, ni, capf, capi;
     int *inf_reason;
     size_t counts[KO_DREASON_COUNT + 1]; /* + unknown tokens */
+    int cut; /* line of a last row cut short (left out), or 0 */
 } cloud;
 
 static int reason_of(const char *tok)
@@ -687,6 +688,14 @@ static int read_cloud(const char *path, const ko_design_def *d, cloud *c,
         if (r.nf == 1 && !r.f[0][0])
             continue;
         if (r.nf != nh) {
+            /* the last row of a run killed while writing is cut short:
+             * the store (evaluations.bin) has it; the sample goes without */
+            int next = getc(r.fp);
+            if (next == EOF && !ferror(r.fp)) {
+                c->cut = r.line;
+                break;
+            }
+            ungetc(next, r.fp);
             snprintf(err, errlen, "%s:%d: %zu fields, the header has %zu",
                      path, r.line, r.nf, nh);
             st = KO_ERR_PARSE;
@@ -870,6 +879,11 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
         (st = read_cloud(evp, p->design, &cl, err, errlen)) != KO_OK)
         goto done;
 
+    if (cl.cut && !info->note[0])
+        snprintf(info->note, sizeof info->note,
+                 "%s:%d: the last row is cut short (a run stopped while "
+                 "writing it): left out of the sample",
+                 evp, cl.cut);
     ko_design_eval nominal;
     if ((st = ko_design_prepare(p, &nominal, err, errlen)) != KO_OK) {
         st = KO_ERR_INPUT;

@@ -121,7 +121,8 @@
       [sel, ref].concat(others || []).forEach(function (d) { if (d) vals = vals.concat(d.c[i]); });
       var box = el('div');
       grid.appendChild(box);
-      var th = (sel && sel.theta) || theta;
+      var th = (sel && sel.theta) || theta || (ref && ref.theta) ||
+        ((others || []).filter(Boolean)[0] || {}).theta || [0, 90];
       var p = plot(box, 330, 200, extent(th, 0), extent(vals), 'flexion (deg)',
                    c.name + unitOf(c.unit));
       (others || []).forEach(function (d) {
@@ -535,6 +536,7 @@
       });
       info.textContent = t;
       drawCurves(box, null, c.curves, cases[0].curves && i !== 0 ? cases[0].curves : null, all);
+      if (!c.curves) note(box, 'case ' + c.row[0] + ' has no curves: it failed (' + (c.row[cols.indexOf('error')] || 'see summary.csv') + ')');
     }
     sel.addEventListener('change', function () { show(+sel.value); });
     prev.addEventListener('click', function () { show((+sel.value + cases.length - 1) % cases.length); });
