@@ -79,6 +79,16 @@ try {
   check(rows > 1, `the small search has a front of ${rows} designs (more than 1, for the click)`);
   check(npts === rows, `the front shows ${npts} points, pareto.csv has ${rows} rows`);
   check(await page.locator('#nominal-pt').count() === 1, 'the nominal design is marked');
+  // hovering shows a design's variables and objectives (a Pareto point,
+  // and one of the other evaluations)
+  await page.locator('circle.front-pt').first().hover();
+  let tip = await page.locator('#tip').textContent();
+  check(/Pareto/.test(tip) && /hinge\.x = /.test(tip) && /Fr_max = /.test(tip),
+    `hovering a Pareto point shows its variables and objectives (${tip.split('\n')[0]})`);
+  check(await page.locator('circle.cloud-pt').count() > 0, 'the other feasible evaluations are drawn');
+  await page.locator('circle.cloud-pt').first().dispatchEvent('mousemove');
+  tip = await page.locator('#tip').textContent();
+  check(/feasible/.test(tip) && /ma_eff_mean = /.test(tip), 'hovering another evaluation shows it too');
 
   // click a point that is not the selected one: the curves become its
   const before = await page.locator('#curve-0-sel').getAttribute('d');

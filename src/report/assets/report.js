@@ -374,13 +374,25 @@
         O[a].name + unitOf(O[a].unit) + ', ' + O[a].sense,
         O[b].name + unitOf(O[b].unit) + ', ' + O[b].sense);
       if (cl) {
-        cl.feasible.forEach(function (r) {
-          sv('circle', {cx: p.X(r[nv + a]), cy: p.Y(r[nv + b]), r: 2, 'class': 'cloud-pt'}, p.layer);
+        /* one listener for the sample: a point names its row */
+        var cloudLayer = sv('g', {}, p.layer);
+        cl.feasible.forEach(function (r, i) {
+          sv('circle', {cx: p.X(r[nv + a]), cy: p.Y(r[nv + b]), r: 2.5, 'class': 'cloud-pt',
+                        'data-row': 'f' + i}, cloudLayer);
         });
-        cl.infeasible.forEach(function (r) {
+        cl.infeasible.forEach(function (r, i) {
           var x = p.X(r[nv + a]), y = p.Y(r[nv + b]), c = rcolor(r[nv + O.length]);
-          sv('path', {d: 'M' + (x - 2.5) + ',' + (y - 2.5) + 'l5,5m0,-5l-5,5', stroke: c, 'class': 'inf-pt'}, p.layer);
+          sv('path', {d: 'M' + (x - 2.5) + ',' + (y - 2.5) + 'l5,5m0,-5l-5,5', stroke: c, 'class': 'inf-pt',
+                      'data-row': 'i' + i}, cloudLayer);
         });
+        cloudLayer.addEventListener('mousemove', function (ev) {
+          var k = ev.target.getAttribute('data-row');
+          if (!k) return;
+          var inf = k[0] === 'i', r = (inf ? cl.infeasible : cl.feasible)[+k.slice(1)];
+          showTip(ev, designText(inf ? 'infeasible: ' + r[nv + O.length] : 'feasible (not on the front)',
+                                 r.slice(0, nv), r.slice(nv, nv + O.length)));
+        });
+        cloudLayer.addEventListener('mouseleave', hideTip);
       }
       /* the nominal, marked and labelled */
       if (finite(O[a].nominal) && finite(O[b].nominal)) {
