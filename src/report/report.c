@@ -31,9 +31,14 @@ extern const char ko_report_css[];
 
 #define SURFACE_SAMPLES 64 /* points drawn of each surface */
 #define ANIM_FRAMES 91     /* at most this many animation frames a design */
+/* A large front is drawn coarser so that the page stays near 1.4 MB:
+ * about this many bytes for all designs' curves and animations. */
+#define CURVE_BYTES 480000.0
+#define ANIM_BYTES 560000.0
 #define CLOUD_FEASIBLE 1500
 #define CLOUD_INFEASIBLE 800
-#define MAX_FRONT 2000 /* Pareto rows drawn with their curves */
+#define MAX_FRONT 200 /* Pareto rows drawn with their curves (the others
+                          as points) */
 
 /* ------------------------------------------------------------ escaping */
 
@@ -187,12 +192,46 @@ static void emit_columns(FILE *f, const ko_model_class *cls)
     fputs("]", f);
 }
 
-static void emit_theta(FILE *f, const ko_problem *p)
+/* How finely the designs are drawn: curves at every cstride-th frame
+ * (and the last), at most anim_max animation frames. */
+typedef struct detail {
+    size_t cstride;
+    size_t anim_max;
+} detail;
+
+static const detail full_detail = {1, ANIM_FRAMES};
+
+/* The detail for n designs of nframes frames each. */
+static detail detail_for(size_t n, size_t nframes)
+{
+    detail d = full_detail;
+    if (n == 0 || nframes == 0)
+        return d;
+    /* about 7 bytes a curve value, 4 curves; 160 bytes an animation frame */
+    double pts = CURVE_BYTES / (28.0 * (double)n);
+    if (pts < (double)nframes)
+        d.cstride = (size_t)ceil((double)nframes / (pts < 46.0 ? 46.0 : pts));
+    double fr = ANIM_BYTES / (160.0 * (double)n);
+    if (fr < ANIM_FRAMES)
+        d.anim_max = fr < 19.0 ? 19 : (size_t)fr;
+    return d;
+}
+
+static int on_grid(size_t k, size_t n, size_t stride)
+{
+    return k % stride == 0 || k + 1 == n;
+}
+
+static void emit_theta(FILE *f, const ko_problem *p, const detail *dt)
 {
     fputs("\"theta\":[", f);
+    int first = 1;
     for (size_t k = 0; k < p->nframes; k++) {
-        if (k)
+        if (!on_grid(k, p->nframes, dt->cstride))
+            continue;
+        if (!first)
             fputc(',', f);
+        first = 0;
         jnum(f, p->theta[k], 8);
     }
     fputs("]", f);
@@ -235,7 +274,8 @@ static void emit_anim_frame(FILE *f, const ko_model *m, const ko_frame *a,
  * every `stride`, each [theta, ok, alpha, tx, ty, hinge, quadriceps origin
  * and insertion, ligament origin and insertion, contact, Fq, Fpl, Fr
  * (x, y each), ma_eff, reason]. */
-static int emit_anim(FILE *f, const ko_model *m, const ko_frame *fr, size_t n)
+static int emit_anim(FILE *f, const ko_model *m, const ko_frame *fr, size_t n,
+                     size_t anim_max)
 {
     double fem[2 * SURFACE_SAMPLES], pat[2 * SURFACE_SAMPLES];
     if (ko_hinged_surface(m, 0, SURFACE_SAMPLES, fem) != KO_OK ||
@@ -257,7 +297,7 @@ static int emit_anim(FILE *f, const ko_model *m, const ko_frame *fr, size_t n)
     }
     fputs("],\"f\":[", f);
     int col_ma = ko_frames_column(m->cls, "ma_eff");
-    size_t stride = n > ANIM_FRAMES ? (n - 2) / (ANIM_FRAMES - 1) + 1 : 1;
+    size_t stride = n > anim_max ? (n - 2) / (anim_max - 1) + 1 : 1;
     for (size_t k = 0; k < n; k += stride) {
         /* a failed frame inside the step is shown rather than skipped */
         size_t pick = k;
@@ -279,7 +319,7 @@ static int emit_anim(FILE *f, const ko_model *m, const ko_frame *fr, size_t n)
 static int emit_design(FILE *f, const ko_problem *p, const char *label,
                        long long index, const double *v, const double *obj,
                        const ko_design_eval *e, const ko_frame *fr,
-                       const ko_model *m)
+                       const ko_model *m, const detail *dt)
 {
     const ko_design_def *d = p->design;
     fputc('{', f);
@@ -312,6 +352,8 @@ static int emit_design(FILE *f, const ko_problem *p, const char *label,
         int col = ko_frames_column(p->cls, curve_names[i]);
         fputs(i ? ",[" : "[", f);
         for (size_t k = 0; k < p->nframes; k++) {
+            if (!on_grid(k, p->nframes, dt->cstride))
+                continue;
             if (k)
                 fputc(',', f);
             jnum(f, col == -1 || !fr[k].converged ? (double)NAN
@@ -324,7 +366,9 @@ static int emit_design(FILE *f, const ko_problem *p, const char *label,
     int first = 1;
     for (size_t k = 0; k < p->nframes; k++)
         if (!fr[k].converged || fr[k].reason != KO_REASON_OK) {
-            fprintf(f, "%s[%zu,", first ? "" : ",", k);
+            fputs(first ? "[" : ",[", f);
+            jnum(f, fr[k].theta, 8);
+            fputc(',', f);
             ko_report_json_str(f, ko_reason_token(fr[k].reason));
             fputc(',', f);
             jnum(f, fr[k].fold_theta, 8);
@@ -333,7 +377,7 @@ static int emit_design(FILE *f, const ko_problem *p, const char *label,
         }
     fputs("],\"anim\":", f);
     if (m && m->cls == ko_hinged_class())
-        emit_anim(f, m, fr, p->nframes);
+        emit_anim(f, m, fr, p->nframes, dt->anim_max);
     else
         fputs("null", f);
     fputc('}', f);
@@ -343,8 +387,9 @@ static int emit_design(FILE *f, const ko_problem *p, const char *label,
 /* Evaluates design v of p (or, v NULL / no design, sweeps the problem's
  * own model) and writes it; e receives the evaluation. */
 static int design_run(FILE *f, ko_problem *p, ko_design_ws *ws,
-                      const char *label, long long index, const double *v,
-                      ko_design_eval *e, char *err, size_t errlen)
+                      const detail *dt, const char *label, long long index,
+                      const double *v, ko_design_eval *e, char *err,
+                      size_t errlen)
 {
     ko_model *m = NULL;
     int st;
@@ -359,7 +404,7 @@ static int design_run(FILE *f, ko_problem *p, ko_design_ws *ws,
         if (ko_design_model(p, v, &m, &fq, msg, sizeof msg) != KO_OK)
             m = NULL; /* invalid geometry: drawn without an animation */
         st = emit_design(f, p, label, index, v, e->obj, e,
-                         ko_design_ws_frames(ws), m);
+                         ko_design_ws_frames(ws), m, dt);
         ko_model_destroy(m);
         return st;
     }
@@ -375,7 +420,7 @@ static int design_run(FILE *f, ko_problem *p, ko_design_ws *ws,
     if (st != KO_OK) {
         snprintf(err, errlen, "sweep failed: %s", ko_status_str(st));
     } else {
-        st = emit_design(f, p, label, index, NULL, NULL, NULL, fr, m);
+        st = emit_design(f, p, label, index, NULL, NULL, NULL, fr, m, dt);
     }
     ko_model_destroy(m);
     free(fr);
@@ -915,24 +960,28 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
     fputc(',', f);
     emit_columns(f, p->cls);
     fputc(',', f);
-    emit_theta(f, p);
+    size_t nshow = nrows > MAX_FRONT ? MAX_FRONT : nrows;
+    const detail dt = detail_for(nshow + 1, p->nframes);
+    emit_theta(f, p, &dt);
+    fprintf(f, ",\"curve_stride\":%zu,\"anim_frames\":%zu", dt.cstride,
+            dt.anim_max);
     fputs(",\"nominal\":", f);
     double nom[KO_MAX_DVARS];
     ko_design_nominal(p, nom);
     ko_design_eval ev;
-    if ((st = design_run(f, p, ws, "nominal", -1, nom, &ev, err, errlen)) !=
+    if ((st = design_run(f, p, ws, &dt, "nominal", -1, nom, &ev, err,
+                         errlen)) !=
         KO_OK)
         goto done;
     fputs(",\"front\":[", f);
     size_t mismatch = 0;
-    size_t nshow = nrows > MAX_FRONT ? MAX_FRONT : nrows;
     for (size_t i = 0; i < nshow; i++) {
         char label[64];
         snprintf(label, sizeof label, "design %lld", rows[i].index);
         if (i)
             fputc(',', f);
-        if ((st = design_run(f, p, ws, label, rows[i].index, rows[i].v, &ev,
-                             err, errlen)) != KO_OK)
+        if ((st = design_run(f, p, ws, &dt, label, rows[i].index, rows[i].v,
+                             &ev, err, errlen)) != KO_OK)
             goto done;
         for (int j = 0; j < d->nobj; j++)
             if (!(fabs(ev.obj[j] - rows[i].o[j]) <=
@@ -941,12 +990,17 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
         info->recomputed++;
     }
     fputs("],\"front_rows\":[", f);
-    /* every row's objectives as pareto.csv has them (the points drawn) */
+    /* every row's objectives and variables as pareto.csv has them (the
+     * points drawn) */
     for (size_t i = 0; i < nrows; i++) {
         fprintf(f, "%s[%lld", i ? "," : "", rows[i].index);
         for (int j = 0; j < d->nobj; j++) {
             fputc(',', f);
             jnum(f, rows[i].o[j], 0);
+        }
+        for (int j = 0; j < d->nvars; j++) {
+            fputc(',', f);
+            jnum(f, rows[i].v[j], 0);
         }
         fputc(']', f);
     }
@@ -1064,7 +1118,9 @@ static int emit_case(FILE *f, const char *path, const char *label,
         }
         int conv = !strcmp(r.f[cc], "1");
         if (!conv || (rc >= 0 && strcmp(r.f[rc], "ok"))) {
-            fprintf(fl, "%s[%zu,", flen || ftell(fl) ? "," : "", n);
+            fputs(ftell(fl) ? ",[" : "[", fl);
+            jnum(fl, row[0], 8);
+            fputc(',', fl);
             ko_report_json_str(fl, rc >= 0 ? r.f[rc] : "not_converged");
             fputs(",null]", fl);
         }
@@ -1308,14 +1364,15 @@ int ko_report_animate(ko_problem *p, const double *v, const char *title,
     fputc(',', f);
     emit_columns(f, p->cls);
     fputc(',', f);
-    emit_theta(f, p);
+    emit_theta(f, p, &full_detail);
     if (p->design && v) {
         fputc(',', f);
         emit_design_def(f, p, NULL);
     }
     fputs(",\"nominal\":", f);
     ko_design_eval e;
-    if ((st = design_run(f, p, ws, title, -1, v, &e, err, errlen)) != KO_OK)
+    if ((st = design_run(f, p, ws, &full_detail, title, -1, v, &e, err,
+                         errlen)) != KO_OK)
         goto done;
     fputs("}", f);
     page_end(f);

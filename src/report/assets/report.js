@@ -140,7 +140,7 @@
                     'data-design': String(sel.index)}, p.layer);
         /* failed frames: a red mark at the bottom; folds: a dashed line */
         (sel.fail || []).forEach(function (f) {
-          var t = th[f[0]];
+          var t = f[0];
           if (f[1] === 'fold' || f[1] === 'branch_jump') {
             var ft = finite(f[2]) ? f[2] : t;
             sv('line', {x1: p.X(ft), x2: p.X(ft), y1: p.m.t, y2: p.h - p.m.b,
@@ -409,7 +409,8 @@
                               'class': 'front-pt' + (selected && d === selected ? ' sel' : ''),
                               'data-index': String(r[0])}, p.layer);
         c.addEventListener('mousemove', function (ev) {
-          showTip(ev, designText('design ' + r[0] + ' (Pareto)', d ? d.v : [], r.slice(1)));
+          showTip(ev, designText('design ' + r[0] + ' (Pareto)' + (d ? '' : '; no curves in this report'),
+                                 r.slice(1 + O.length), r.slice(1, 1 + O.length)));
         });
         c.addEventListener('mouseleave', hideTip);
         c.addEventListener('click', function () { if (d) select(d); });
@@ -426,6 +427,12 @@
       });
       if (cl) legend.appendChild(el('span', {text: '(infeasible designs drawn only where their objectives are finite)'}));
       if (!D.front_rows.length) note(frontBox, 'The front is empty: no feasible design was found.');
+      if (D.front.length < D.front_rows.length)
+        note(frontBox, 'The curves and animations of the first ' + D.front.length + ' of the ' + D.front_rows.length +
+             ' Pareto designs are in this report (the others: kneeopt animate with their --set values).');
+      if (D.curve_stride > 1 || D.anim_frames < 91)
+        note(frontBox, 'A large front: the curves are drawn at one frame in ' + D.curve_stride + ' and the animation in at most ' +
+             D.anim_frames + ' frames, to keep the page small (failed frames and folds are marked at their own angles).');
     }
     function drawParallel() {
       if (O.length < 3) return;
@@ -434,6 +441,7 @@
       var w = 680, h = 260, m = 70;
       var s = sv('svg', {width: w, height: h, id: 'parallel'}, pcBox);
       var rng = O.map(function (o, j) { return extent(D.front_rows.map(function (r) { return r[1 + j]; }).concat([o.nominal])); });
+      var nO = O.length;
       var X = function (j) { return m + j * (w - 2 * m) / (O.length - 1); };
       var Y = function (j, v) { return h - 30 - (v - rng[j][0]) / (rng[j][1] - rng[j][0]) * (h - 60); };
       O.forEach(function (o, j) {
@@ -449,7 +457,7 @@
       }
       D.front_rows.forEach(function (r) {
         var d = byIndex[r[0]];
-        var pl = poly(r.slice(1), {stroke: d === selected ? '#ff8c00' : '#1f6fd1', 'stroke-width': d === selected ? 3 : 1, opacity: 0.8});
+        var pl = poly(r.slice(1, 1 + nO), {stroke: d === selected ? '#ff8c00' : '#1f6fd1', 'stroke-width': d === selected ? 3 : 1, opacity: 0.8});
         pl.addEventListener('click', function () { if (d) select(d); });
       });
       poly(O.map(function (o) { return o.nominal; }), {stroke: '#d62728', 'stroke-dasharray': '5,3', 'stroke-width': 2});
