@@ -371,6 +371,41 @@ static void report_refuses_what_is_not_a_run(void **state)
     assert_int_equal(remove_tmpdir(r.tmp), 0);
 }
 
+/* A front of 250 rows: every row is a point, the first 200 get curves
+ * and an animation (MAX_FRONT in report.c), and the page stays small. */
+static void report_of_a_large_front(void **state)
+{
+    (void)state;
+    run_dir r;
+    make_run(&r);
+    char path[320], out[320];
+    snprintf(path, sizeof path, "%s/pareto.csv", r.dir);
+    snprintf(out, sizeof out, "%s/report.html", r.tmp);
+    char *orig = slurp_file(path);
+    assert_non_null(orig);
+    char *nl = strchr(orig, '\n');
+    char *row = nl + 1, *rowend = strchr(row, '\n');
+    const char *rest = strchr(row, ','); /* the row after its index */
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fprintf(f, "%.*s", (int)(nl + 1 - orig), orig);
+    for (int i = 0; i < 250; i++)
+        fprintf(f, "%d%.*s\n", 1000000 + i, (int)(rowend - rest), rest);
+    fclose(f);
+    cli_result res = cli_run("report", r.dir, "-o", out, "--quiet", NULL);
+    assert_int_equal(res.status, 0);
+    cli_free(&res);
+    char *html = slurp_file(out);
+    char *data = data_block(html);
+    assert_int_equal(array_len(data, "front_rows"), 250);
+    assert_int_equal(array_len(data, "front"), 200);
+    assert_true(strlen(html) < 1500000);
+    free(data);
+    free(html);
+    free(orig);
+    assert_int_equal(remove_tmpdir(r.tmp), 0);
+}
+
 static void report_of_a_shipped_study(void **state)
 {
     (void)state;
@@ -450,6 +485,7 @@ int main(void)
         cmocka_unit_test(pose_is_the_solved_geometry),
         cmocka_unit_test(report_embeds_the_front_escaped),
         cmocka_unit_test(report_refuses_what_is_not_a_run),
+        cmocka_unit_test(report_of_a_large_front),
         cmocka_unit_test(report_of_a_shipped_study),
         cmocka_unit_test(animate_draws_the_design_set),
     };
