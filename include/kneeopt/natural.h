@@ -120,6 +120,43 @@ const ko_model_class *ko_natural_class(void);
  * problems/data/tf_contact_default.csv. */
 void ko_natural_params_thesis(ko_natural_params *p);
 
+/*
+ * What to draw of one solved frame of a natural-knee model, in the tibial
+ * frame (cm), as ko_hinged_pose: the femur as a rigid body (a point q of
+ * the femoral frame is drawn at R(femur_angle) q + femur_origin), the
+ * patella (a point q of its own frame, origin at the ligament's corner A,
+ * x along the thickness, y along the length, at R(alpha) q + A), the
+ * quadriceps line (a point 10 cm up the femoral axis -> the patella's
+ * superior anterior corner), the ligament (A -> the tubercle), the PF
+ * contact point on the patella and on the groove, the TF contact point,
+ * the tibial plateau (anterior corner, posterior end) and the three
+ * forces on the patella (N).  They sum to the residual's force rows.
+ */
+typedef struct ko_natural_pose {
+    double femur_angle;        /* theta (deg) */
+    double femur_origin[2];    /* (tx, ty) */
+    double patella_angle;      /* alpha (deg) */
+    double patella_origin[2];  /* A */
+    double quad[2][2];         /* a point on the line, insertion */
+    double lig[2][2];          /* A, tubercle */
+    double contact[2];         /* PF contact, patella */
+    double contact_femur[2];   /* PF contact, groove ellipse */
+    double tf_contact[2];      /* TF contact, ellipse 1 */
+    double plateau[2][2];      /* anterior corner, posterior end */
+    double Fq[2], Fpl[2], Fr[2]; /* forces on the patella (N) */
+} ko_natural_pose;
+
+/* The pose of state x (KO_NATURAL_NX unknowns) at flexion theta, load
+ * fq; KO_OK, or KO_ERR_ARG (not a natural model, x not finite). */
+int ko_natural_pose_of(const ko_model *m, double theta, double fq,
+                       const double *x, ko_natural_pose *pose);
+
+/* n >= 2 points of an outline in its body's frame: which 0 the condyle
+ * (ellipse 1), 1 the groove (ellipse 2), both femoral frame, whole
+ * ellipses; 2 the patella's rectangle (its own frame, closed).  xy: 2 n
+ * values.  Returns KO_OK or KO_ERR_ARG. */
+int ko_natural_outline(const ko_model *m, int which, size_t n, double *xy);
+
 #ifdef __cplusplus
 }
 #endif

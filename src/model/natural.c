@@ -505,3 +505,101 @@ const ko_model_class *ko_natural_class(void)
 {
     return &ko_model_class_natural;
 }
+
+/* ------------------------------------------------------------ drawing */
+
+int ko_natural_pose_of(const ko_model *m, double theta, double fq,
+                       const double *x, ko_natural_pose *pose)
+{
+    if (!m || m->cls != &ko_model_class_natural || !x || !pose ||
+        !isfinite(theta) || !isfinite(fq))
+        return KO_ERR_ARG;
+    for (int i = 0; i < KO_NATURAL_NX; i++)
+        if (!isfinite(x[i]))
+            return KO_ERR_ARG;
+    const natural *n = m->self;
+    const ko_natural_params *p = &n->p;
+    const double ct = cos(theta * DEG), st = sin(theta * DEG);
+    const double c1 = cos(x[KO_NX_PHI1] * DEG), s1 = sin(x[KO_NX_PHI1] * DEG);
+    const double c2 = cos(x[KO_NX_PHI2] * DEG), s2 = sin(x[KO_NX_PHI2] * DEG);
+    const double ca = cos(x[KO_NX_ALPHA] * DEG), sa = sin(x[KO_NX_ALPHA] * DEG);
+    const double cb = cos(x[KO_NX_BETA] * DEG), sb = sin(x[KO_NX_BETA] * DEG);
+    const double T[2] = {x[KO_NX_TX], x[KO_NX_TY]};
+    const double t = p->pat_thickness, Lp = p->pat_length, h = x[KO_NX_H];
+    memset(pose, 0, sizeof *pose);
+    pose->femur_angle = theta;
+    pose->femur_origin[0] = T[0];
+    pose->femur_origin[1] = T[1];
+    pose->patella_angle = x[KO_NX_ALPHA];
+    /* A: the ligament's patellar end, from the tubercle (-Ltub, 0) */
+    const double A[2] = {-p->tubercle_length + p->lig_length * sb,
+                         p->lig_length * cb};
+    pose->patella_origin[0] = A[0];
+    pose->patella_origin[1] = A[1];
+    const double nrm[2] = {ca, -sa}, ax[2] = {sa, ca}; /* R(alpha) x, y */
+    pose->quad[1][0] = A[0] + Lp * ax[0];
+    pose->quad[1][1] = A[1] + Lp * ax[1];
+    pose->quad[0][0] = pose->quad[1][0] + 10.0 * st;
+    pose->quad[0][1] = pose->quad[1][1] + 10.0 * ct;
+    pose->lig[0][0] = A[0];
+    pose->lig[0][1] = A[1];
+    pose->lig[1][0] = -p->tubercle_length;
+    pose->lig[1][1] = 0.0;
+    pose->contact[0] = A[0] + t * nrm[0] + h * ax[0];
+    pose->contact[1] = A[1] + t * nrm[1] + h * ax[1];
+    double q[2], v[2];
+    q[0] = p->groove_centre[0] + p->groove_a * c2;
+    q[1] = p->groove_centre[1] + p->groove_b * s2;
+    ko_rot(ct, st, q, v);
+    pose->contact_femur[0] = v[0] + T[0];
+    pose->contact_femur[1] = v[1] + T[1];
+    q[0] = p->condyle_a * c1;
+    q[1] = p->condyle_b * s1;
+    ko_rot(ct, st, q, v);
+    pose->tf_contact[0] = v[0] + T[0];
+    pose->tf_contact[1] = v[1] + T[1];
+    pose->plateau[0][0] = p->tib_attach * n->ss;
+    pose->plateau[0][1] = p->tib_attach * n->cs;
+    pose->plateau[1][0] = pose->plateau[0][0] + p->plateau_length * n->cs;
+    pose->plateau[1][1] = pose->plateau[0][1] - p->plateau_length * n->ss;
+    /* the residual's force rows: Fq (sin theta, cos theta), -Fpl (sin
+     * beta, cos beta), -Fr (cos alpha, -sin alpha) */
+    pose->Fq[0] = fq * st;
+    pose->Fq[1] = fq * ct;
+    pose->Fpl[0] = -x[KO_NX_FPL] * sb;
+    pose->Fpl[1] = -x[KO_NX_FPL] * cb;
+    pose->Fr[0] = -x[KO_NX_FR] * ca;
+    pose->Fr[1] = x[KO_NX_FR] * sa;
+    return KO_OK;
+}
+
+int ko_natural_outline(const ko_model *m, int which, size_t n, double *xy)
+{
+    if (!m || m->cls != &ko_model_class_natural || n < 2 || !xy ||
+        which < 0 || which > 2)
+        return KO_ERR_ARG;
+    const ko_natural_params *p = &((const natural *)m->self)->p;
+    if (which == 2) {
+        const double t = p->pat_thickness, Lp = p->pat_length;
+        const double c[5][2] = {{0, 0}, {t, 0}, {t, Lp}, {0, Lp}, {0, 0}};
+        for (size_t k = 0; k < n; k++) {
+            /* the closed rectangle, walked at even steps of its corners */
+            double s = 4.0 * (double)k / (double)(n - 1);
+            size_t i = (size_t)s < 4 ? (size_t)s : 3;
+            double f = s - (double)i;
+            xy[2 * k] = c[i][0] + f * (c[i + 1][0] - c[i][0]);
+            xy[2 * k + 1] = c[i][1] + f * (c[i + 1][1] - c[i][1]);
+        }
+        return KO_OK;
+    }
+    const double a = which ? p->groove_a : p->condyle_a;
+    const double b = which ? p->groove_b : p->condyle_b;
+    const double cx = which ? p->groove_centre[0] : 0.0;
+    const double cy = which ? p->groove_centre[1] : 0.0;
+    for (size_t k = 0; k < n; k++) {
+        double u = 2.0 * 3.14159265358979323846 * (double)k / (double)(n - 1);
+        xy[2 * k] = cx + a * cos(u);
+        xy[2 * k + 1] = cy + b * sin(u);
+    }
+    return KO_OK;
+}
