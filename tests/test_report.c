@@ -27,10 +27,12 @@
 #include <sys/stat.h>
 
 #include "kneeopt/hinged.h"
+#include "kneeopt/natural.h"
 #include "kneeopt/problem.h"
 #include "kneeopt/solver.h"
 #include "kneeopt/status.h"
 #include "report/jsonscan.h"
+#include "solve/frame_columns.h"
 #include "support/cli_run.h"
 
 #define SRC KO_SOURCE_DIR
@@ -119,13 +121,78 @@ static void pose_is_the_solved_geometry(void **state)
     ko_model_destroy(m);
     ko_problem_destroy(p);
 
-    /* a natural-knee model is not drawn */
+    /* a natural-knee model is not drawn as a hinged one */
     assert_int_equal(ko_problem_load(SRC "/problems/natural_yz.yaml", NULL, 0,
                                      &p, err, sizeof err),
                      KO_OK);
     assert_int_equal(ko_problem_model(p, &m, err, sizeof err), KO_OK);
     double z[KO_MAX_X] = {0};
     assert_int_equal(ko_hinged_pose_of(m, 0.0, 1.0, z, &ps), KO_ERR_ARG);
+    ko_model_destroy(m);
+    ko_problem_destroy(p);
+}
+
+/* The natural knee's drawing at every solved frame of its sweep, against
+ * its equations (thesis eqs. 3, 4, 11-20): the patella's PF contact point
+ * is the groove ellipse's, the TF contact point lies on the plateau line
+ * at the contact table's fraction, the forces balance, the ligament has
+ * its length, and the patella's outline is its rectangle.  Tolerances as
+ * above (the same solver criterion). */
+static void natural_pose_is_the_solved_geometry(void **state)
+{
+    (void)state;
+    ko_problem *p = NULL;
+    ko_model *m = NULL;
+    char err[512];
+    assert_int_equal(ko_problem_load(SRC "/problems/natural_yz.yaml", NULL, 0,
+                                     &p, err, sizeof err),
+                     KO_OK);
+    assert_int_equal(ko_problem_model(p, &m, err, sizeof err), KO_OK);
+    ko_frame *fr = calloc(p->nframes, sizeof *fr);
+    assert_int_equal(ko_sweep_run(m, p->theta, NULL, p->fq, p->nframes, p->x0,
+                                  p->weights, &p->solver, fr, NULL),
+                     KO_OK);
+    const ko_natural_params *np = p->params;
+    int tfx = ko_frames_column(p->cls, "tf_x"), tfy = ko_frames_column(p->cls, "tf_y");
+    int pfx = ko_frames_column(p->cls, "pf_x"), pfy = ko_frames_column(p->cls, "pf_y");
+    assert_true(tfx >= 0 && tfy >= 0 && pfx >= 0 && pfy >= 0);
+    size_t solved = 0;
+    for (size_t k = 0; k < p->nframes; k++) {
+        if (!fr[k].converged)
+            continue;
+        ko_natural_pose ps;
+        assert_int_equal(
+            ko_natural_pose_of(m, fr[k].theta, fr[k].fq, fr[k].x, &ps), KO_OK);
+        assert_true(dist(ps.contact, ps.contact_femur) < 1e-6);
+        double sum[2] = {ps.Fq[0] + ps.Fpl[0] + ps.Fr[0],
+                         ps.Fq[1] + ps.Fpl[1] + ps.Fr[1]};
+        assert_true(hypot(sum[0], sum[1]) < 1e-6 * p->fq);
+        assert_true(fabs(dist(ps.lig[0], ps.lig[1]) - np->lig_length) < 1e-9);
+        /* the TF point on the plateau line: collinear with its ends */
+        double u[2] = {ps.plateau[1][0] - ps.plateau[0][0],
+                       ps.plateau[1][1] - ps.plateau[0][1]};
+        double w[2] = {ps.tf_contact[0] - ps.plateau[0][0],
+                       ps.tf_contact[1] - ps.plateau[0][1]};
+        assert_true(fabs(u[0] * w[1] - u[1] * w[0]) / hypot(u[0], u[1]) < 1e-6);
+        assert_true(fabs(hypot(u[0], u[1]) - np->plateau_length) < 1e-12);
+        /* the model's own outputs name the same points */
+        double tf[2] = {ko_frames_value(&fr[k], tfx), ko_frames_value(&fr[k], tfy)};
+        double pf[2] = {ko_frames_value(&fr[k], pfx), ko_frames_value(&fr[k], pfy)};
+        assert_true(dist(tf, ps.tf_contact) < 1e-6);
+        assert_true(dist(pf, ps.contact) < 1e-6);
+        solved++;
+    }
+    assert_true(solved == p->nframes);
+    double xy[2 * 5];
+    assert_int_equal(ko_natural_outline(m, 2, 5, xy), KO_OK);
+    assert_true(xy[0] == 0 && xy[1] == 0 && xy[2] == np->pat_thickness &&
+                xy[5] == np->pat_length && xy[8] == 0 && xy[9] == 0);
+    double e[2 * 9];
+    assert_int_equal(ko_natural_outline(m, 1, 9, e), KO_OK);
+    assert_true(fabs(e[0] - (np->groove_centre[0] + np->groove_a)) < 1e-12);
+    assert_true(fabs(e[5] - (np->groove_centre[1] + np->groove_b)) < 1e-12);
+    assert_int_equal(ko_natural_outline(m, 3, 9, e), KO_ERR_ARG);
+    free(fr);
     ko_model_destroy(m);
     ko_problem_destroy(p);
 }
@@ -467,11 +534,18 @@ static void animate_draws_the_design_set(void **state)
     free(ha);
     free(hb);
 
-    /* the natural knee: a clear error */
-    res = cli_run("animate", SRC "/problems/natural_yz.yaml", "-o", a, NULL);
-    assert_int_equal(res.status, 2);
-    assert_non_null(strstr(res.err, "hinged model only"));
+    /* the natural knee is drawn too */
+    res = cli_run("animate", SRC "/problems/natural_yz.yaml", "-o", a,
+                  "--quiet", NULL);
+    assert_int_equal(res.status, 0);
     cli_free(&res);
+    ha = slurp_file(a);
+    da = data_block(ha);
+    assert_int_equal(ko_jscan_check(da, strlen(da), &at), 0);
+    assert_non_null(strstr(da, "\"model\":\"natural\""));
+    assert_non_null(strstr(da, "\"fem2\":["));
+    free(da);
+    free(ha);
     /* -o is required */
     res = cli_run("animate", SRC "/problems/hinged_thesis.yaml", NULL);
     assert_int_equal(res.status, 2);
@@ -483,6 +557,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(pose_is_the_solved_geometry),
+        cmocka_unit_test(natural_pose_is_the_solved_geometry),
         cmocka_unit_test(report_embeds_the_front_escaped),
         cmocka_unit_test(report_refuses_what_is_not_a_run),
         cmocka_unit_test(report_of_a_large_front),

@@ -15,6 +15,7 @@
 #include "io/json.h"
 #include "kneeopt/design.h"
 #include "kneeopt/hinged.h"
+#include "kneeopt/natural.h"
 #include "kneeopt/status.h"
 #include "kneeopt/version.h"
 #include "solve/frame_columns.h"
@@ -237,30 +238,95 @@ static void emit_theta(FILE *f, const ko_problem *p, const detail *dt)
     fputs("]", f);
 }
 
+/* A frame's drawing, either model: the patella and femur poses, the
+ * quadriceps (origin side, insertion) and ligament (patella, tibia)
+ * lines, the contact point, the forces and a tibial line (hinged: from
+ * the ligament's insertion to the hinge; natural: the plateau). */
+typedef struct drawing {
+    double pa, po[2], fa, fo[2];
+    double qo[2], qi[2], lo[2], li[2], cp[2];
+    double Fq[2], Fpl[2], Fr[2];
+    double tib[2][2];
+} drawing;
+
+#define CP2(d, s) ((d)[0] = (s)[0], (d)[1] = (s)[1])
+
+static int drawing_of(const ko_model *m, const ko_frame *a, drawing *d)
+{
+    if (!a->converged)
+        return -1;
+    if (m->cls == ko_hinged_class()) {
+        ko_hinged_pose ps;
+        if (ko_hinged_pose_of(m, a->theta, a->fq, a->x, &ps) != KO_OK)
+            return -1;
+        d->pa = ps.patella_angle;
+        CP2(d->po, ps.patella_origin);
+        d->fa = ps.femur_angle;
+        CP2(d->fo, ps.femur_origin);
+        CP2(d->qo, ps.quad[0]);
+        CP2(d->qi, ps.quad[1]);
+        CP2(d->lo, ps.lig[0]);
+        CP2(d->li, ps.lig[1]);
+        CP2(d->cp, ps.contact);
+        CP2(d->Fq, ps.Fq);
+        CP2(d->Fpl, ps.Fpl);
+        CP2(d->Fr, ps.Fr);
+        CP2(d->tib[0], ps.lig[1]);
+        CP2(d->tib[1], ps.femur_origin);
+        return 0;
+    }
+    if (m->cls == ko_natural_class()) {
+        ko_natural_pose ps;
+        if (ko_natural_pose_of(m, a->theta, a->fq, a->x, &ps) != KO_OK)
+            return -1;
+        d->pa = ps.patella_angle;
+        CP2(d->po, ps.patella_origin);
+        d->fa = ps.femur_angle;
+        CP2(d->fo, ps.femur_origin);
+        CP2(d->qo, ps.quad[0]);
+        CP2(d->qi, ps.quad[1]);
+        CP2(d->lo, ps.lig[0]);
+        CP2(d->li, ps.lig[1]);
+        CP2(d->cp, ps.contact);
+        CP2(d->Fq, ps.Fq);
+        CP2(d->Fpl, ps.Fpl);
+        CP2(d->Fr, ps.Fr);
+        CP2(d->tib[0], ps.plateau[0]);
+        CP2(d->tib[1], ps.plateau[1]);
+        return 0;
+    }
+    return -1;
+}
+
 static void emit_anim_frame(FILE *f, const ko_model *m, const ko_frame *a,
                             int col_ma, int first)
 {
-    ko_hinged_pose ps;
-    int ok = a->converged &&
-             ko_hinged_pose_of(m, a->theta, a->fq, a->x, &ps) == KO_OK;
+    drawing d;
+    memset(&d, 0, sizeof d);
+    int ok = drawing_of(m, a, &d) == 0;
     fputs(first ? "[" : ",[", f);
     jnum(f, a->theta, 8);
     fprintf(f, ",%d", ok);
     if (ok) {
-        const double v[] = {
-            ps.patella_angle,   ps.patella_origin[0], ps.patella_origin[1],
-            ps.femur_origin[0], ps.femur_origin[1],   ps.quad[0][0],
-            ps.quad[0][1],      ps.quad[1][0],        ps.quad[1][1],
-            ps.lig[0][0],       ps.lig[0][1],         ps.lig[1][0],
-            ps.lig[1][1],       ps.contact[0],        ps.contact[1],
-            ps.Fq[0],           ps.Fq[1],             ps.Fpl[0],
-            ps.Fpl[1],          ps.Fr[0],             ps.Fr[1]};
-        for (size_t i = 0; i < sizeof v / sizeof v[0]; i++) {
+        const double geo[] = {d.pa,     d.po[0],  d.po[1],  d.fo[0],
+                              d.fo[1],  d.qo[0],  d.qo[1],  d.qi[0],
+                              d.qi[1],  d.lo[0],  d.lo[1],  d.li[0],
+                              d.li[1],  d.cp[0],  d.cp[1]};
+        const double force[] = {d.Fq[0], d.Fq[1], d.Fpl[0],
+                                d.Fpl[1], d.Fr[0], d.Fr[1]};
+        const double tib[] = {d.tib[0][0], d.tib[0][1], d.tib[1][0],
+                              d.tib[1][1]};
+        for (size_t i = 0; i < sizeof geo / sizeof geo[0]; i++) {
             fputc(',', f);
-            if (i >= 15) /* the forces (N) */
-                jnum(f, v[i], 5);
-            else
-                jfix(f, v[i]);
+            jfix(f, geo[i]);
+        }
+        for (size_t i = 0; i < sizeof force / sizeof force[0]; i++) {
+            fputc(',', f);
+            jnum(f, force[i], 5);
+        }
+        for (size_t i = 0; i < sizeof tib / sizeof tib[0]; i++) {
+            fputc(',', f);
+            jfix(f, tib[i]);
         }
         fputc(',', f);
         jnum(f, col_ma == -1 ? (double)NAN : ko_frames_value(a, col_ma), 6);
@@ -270,32 +336,46 @@ static void emit_anim_frame(FILE *f, const ko_model *m, const ko_frame *a,
     fputc(']', f);
 }
 
-/* The animation of frames (model m): the two surfaces once, then a frame
- * every `stride`, each [theta, ok, alpha, tx, ty, hinge, quadriceps origin
- * and insertion, ligament origin and insertion, contact, Fq, Fpl, Fr
- * (x, y each), ma_eff, reason]. */
+static void emit_xy(FILE *f, const char *key, const double *xy, size_t n)
+{
+    fprintf(f, "\"%s\":[", key);
+    for (size_t k = 0; k < 2 * n; k++) {
+        if (k)
+            fputc(',', f);
+        jfix(f, xy[k]);
+    }
+    fputc(']', f);
+}
+
+/* The animation of frames (model m): the bodies' outlines once, then a
+ * frame every `stride`, each [theta, ok, alpha, patella origin, femur
+ * origin (hinge), quadriceps origin side and insertion, ligament on the
+ * patella and on the tibia, contact, Fq, Fpl, Fr, tibial line (two
+ * points), ma_eff, reason]. */
 static int emit_anim(FILE *f, const ko_model *m, const ko_frame *fr, size_t n,
                      size_t anim_max)
 {
-    double fem[2 * SURFACE_SAMPLES], pat[2 * SURFACE_SAMPLES];
-    if (ko_hinged_surface(m, 0, SURFACE_SAMPLES, fem) != KO_OK ||
-        ko_hinged_surface(m, 1, SURFACE_SAMPLES, pat) != KO_OK) {
+    double fem[2 * SURFACE_SAMPLES], fem2[2 * SURFACE_SAMPLES];
+    double pat[2 * SURFACE_SAMPLES];
+    const int hinged = m->cls == ko_hinged_class();
+    size_t npat = hinged ? SURFACE_SAMPLES : 5;
+    if (hinged ? ko_hinged_surface(m, 0, SURFACE_SAMPLES, fem) != KO_OK ||
+                     ko_hinged_surface(m, 1, SURFACE_SAMPLES, pat) != KO_OK
+               : ko_natural_outline(m, 0, SURFACE_SAMPLES, fem) != KO_OK ||
+                     ko_natural_outline(m, 1, SURFACE_SAMPLES, fem2) != KO_OK ||
+                     ko_natural_outline(m, 2, npat, pat) != KO_OK) {
         fputs("null", f);
         return KO_OK;
     }
-    fputs("{\"fem\":[", f);
-    for (int k = 0; k < 2 * SURFACE_SAMPLES; k++) {
-        if (k)
-            fputc(',', f);
-        jfix(f, fem[k]);
+    fprintf(f, "{\"model\":\"%s\",", hinged ? "hinged" : "natural");
+    emit_xy(f, "fem", fem, SURFACE_SAMPLES);
+    fputc(',', f);
+    if (!hinged) {
+        emit_xy(f, "fem2", fem2, SURFACE_SAMPLES);
+        fputc(',', f);
     }
-    fputs("],\"pat\":[", f);
-    for (int k = 0; k < 2 * SURFACE_SAMPLES; k++) {
-        if (k)
-            fputc(',', f);
-        jfix(f, pat[k]);
-    }
-    fputs("],\"f\":[", f);
+    emit_xy(f, "pat", pat, npat);
+    fputs(",\"f\":[", f);
     int col_ma = ko_frames_column(m->cls, "ma_eff");
     size_t stride = n > anim_max ? (n - 2) / (anim_max - 1) + 1 : 1;
     for (size_t k = 0; k < n; k += stride) {
@@ -314,8 +394,8 @@ static int emit_anim(FILE *f, const ko_model *m, const ko_frame *fr, size_t n,
     return KO_OK;
 }
 
-/* One design: its label, variables, objectives, verdict, curves and (for
- * a hinged model) animation. */
+/* One design: its label, variables, objectives, verdict, curves and
+ * animation. */
 static int emit_design(FILE *f, const ko_problem *p, const char *label,
                        long long index, const double *v, const double *obj,
                        const ko_design_eval *e, const ko_frame *fr,
@@ -376,7 +456,7 @@ static int emit_design(FILE *f, const ko_problem *p, const char *label,
             first = 0;
         }
     fputs("],\"anim\":", f);
-    if (m && m->cls == ko_hinged_class())
+    if (m && (m->cls == ko_hinged_class() || m->cls == ko_natural_class()))
         emit_anim(f, m, fr, p->nframes, dt->anim_max);
     else
         fputs("null", f);
@@ -1335,11 +1415,9 @@ int ko_report_animate(ko_problem *p, const double *v, const char *title,
     if (!info)
         info = &dummy;
     memset(info, 0, sizeof *info);
-    if (p->cls != ko_hinged_class()) {
-        snprintf(err, errlen,
-                 "%s: model %s: the animation draws the hinged model only "
-                 "(the natural knee's drawing is not written yet)",
-                 p->path, p->cls->name);
+    if (p->cls != ko_hinged_class() && p->cls != ko_natural_class()) {
+        snprintf(err, errlen, "%s: model %s: the animation draws the hinged "
+                 "and natural models only", p->path, p->cls->name);
         return KO_ERR_INPUT;
     }
     ko_design_ws *ws = NULL;

@@ -45,10 +45,10 @@ int ko_report_study(const char *dir, const char *out, ko_report_info *info,
                     char *err, size_t errlen);
 
 /*
- * The animation of one design of problem p (a hinged model) into out:
+ * The animation of one design of problem p (a hinged or natural model):
  * v its design vector (p->design->nvars values) or NULL for the problem's
  * own parameters; title names it.  Returns KO_OK, KO_ERR_INPUT for a model
- * that cannot be drawn (natural knee), KO_ERR_IO, KO_ERR_NOMEM.
+ * that cannot be drawn, KO_ERR_IO, KO_ERR_NOMEM.
  */
 int ko_report_animate(ko_problem *p, const double *v, const char *title,
                       const char *out, ko_report_info *info, char *err,

@@ -51,6 +51,9 @@ execFileSync(exe, ['report', run, '-o', report, '--quiet'], { env, stdio: 'inher
 const anim = path.join(work, 'animate.html');
 execFileSync(exe, ['animate', path.join(src, 'problems/hinged_thesis.yaml'), '-o', anim,
   '--quiet'], { env, stdio: 'inherit' });
+const natural = path.join(work, 'natural.html');
+execFileSync(exe, ['animate', path.join(src, 'problems/natural_yz.yaml'), '-o', natural,
+  '--quiet'], { env, stdio: 'inherit' });
 const rows = fs.readFileSync(path.join(run, 'pareto.csv'), 'utf8').trim().split('\n').length - 1;
 
 const shots = [work];
@@ -150,6 +153,13 @@ try {
   const s1 = Number(await page2.locator('#anim-slider').inputValue());
   check(s1 !== s0, `play advances the frames (${s0} -> ${s1})`);
   await shot(page2, 'animate.png');
+  const page3 = await browser.newPage({ viewport: { width: 1200, height: 1100 } });
+  page3.on('pageerror', (e) => errors.push(String(e)));
+  page3.on('request', (r) => { if (!r.url().startsWith('file:')) requests.push(r.url()); });
+  await page3.goto('file://' + natural);
+  await page3.waitForSelector('body[data-ready="1"]', { timeout: 20000 });
+  await dragCheck(page3, 'animate (natural knee)');
+  await shot(page3, 'animate-natural.png');
   check(errors.length === 0, `no script errors (${errors.join('; ')})`);
   check(requests.length === 0, `nothing fetched (${requests.join(', ')})`);
 } finally {

@@ -188,14 +188,14 @@
       return {theta: r[0], ok: 1, alpha: r[2], T: [r[3], r[4]], hinge: [r[5], r[6]],
               qo: [r[7], r[8]], qi: [r[9], r[10]], lo: [r[11], r[12]], li: [r[13], r[14]],
               cp: [r[15], r[16]], Fq: [r[17], r[18]], Fpl: [r[19], r[20]], Fr: [r[21], r[22]],
-              ma: r[23], reason: r[24]};
+              tib: [[r[23], r[24]], [r[25], r[26]]], ma: r[27], reason: r[28]};
     });
     /* the view: every frame's surfaces, hinge, ligament and contact */
     var xs = [], ys = [], fmax = 0;
     F.forEach(function (f) {
       if (!f.ok) return;
-      place(f.theta, f.hinge, A.fem).concat(place(f.alpha, f.T, A.pat),
-        [f.hinge, f.lo, f.li, f.cp, f.qi]).forEach(function (q) { xs.push(q[0]); ys.push(q[1]); });
+      place(f.theta, f.hinge, A.fem).concat(place(f.alpha, f.T, A.pat), A.fem2 ? place(f.theta, f.hinge, A.fem2) : [],
+        [f.hinge, f.lo, f.li, f.cp, f.qi, f.tib[0], f.tib[1]]).forEach(function (q) { xs.push(q[0]); ys.push(q[1]); });
       [f.Fq, f.Fpl, f.Fr].forEach(function (v) { fmax = Math.max(fmax, Math.hypot(v[0], v[1])); });
     });
     var xr = extent(xs, 0.12), yr = extent(ys, 0.12);
@@ -217,6 +217,8 @@
     var tibia = sv('line', {stroke: '#bbb', 'stroke-width': 6, 'stroke-linecap': 'round'}, svg);
     var patBody = sv('polygon', {fill: '#2ca02c', opacity: 0.12, stroke: 'none'}, svg);
     var fem = sv('polyline', {id: 'anim-femur', fill: 'none', stroke: '#555', 'stroke-width': 3}, svg);
+    var fem2 = sv('polyline', {fill: 'none', stroke: '#555', 'stroke-width': 2, 'stroke-dasharray': A.fem2 ? '' : '0,1'}, svg);
+    var natural = A.model === 'natural';
     var pat = sv('polyline', {id: 'anim-patella', fill: 'none', stroke: '#2ca02c', 'stroke-width': 3}, svg);
     var quad = sv('line', {stroke: '#8c564b', 'stroke-width': 1.5}, svg);
     var lig = sv('line', {stroke: '#e377c2', 'stroke-width': 1.5}, svg);
@@ -239,8 +241,9 @@
     parent.appendChild(el('div', {'class': 'legend'}, [
       el('span', {text: '\u2014 femur', style: 'color:#555'}), el('span', {text: '\u2014 patella', style: 'color:#2ca02c'}),
       el('span', {text: '\u2014 quadriceps, Fq', style: 'color:#8c564b'}), el('span', {text: '\u2014 ligament, Fpl', style: 'color:#e377c2'}),
-      el('span', {text: '\u25cf contact, Fr', style: 'color:#d62728'}), el('span', {text: '\u25cb hinge'}),
-      el('span', {text: '\u25a0 ligament insertion (tibia)', style: 'color:#555'}),
+      el('span', {text: '\u25cf contact, Fr', style: 'color:#d62728'}),
+      el('span', {text: natural ? '\u25cb femoral origin (condyle centre)' : '\u25cb hinge'}),
+      el('span', {text: natural ? '\u25a0 tibial tubercle; grey bar: tibial plateau' : '\u25a0 ligament insertion (tibia)', style: 'color:#555'}),
       el('span', {text: 'arrows: the forces on the patella', style: 'color:#555'})]));
     var L = 3 * sc / (fmax || 1);
     function arrow(line, at, v) {
@@ -256,7 +259,7 @@
     var lastOk = null;
     function show(i) {
       var f = F[i];
-      var kids = [fem, pat, patBody, tibia, quad, lig, hinge, tib, cp].concat(arrows);
+      var kids = [fem, fem2, pat, patBody, tibia, quad, lig, hinge, tib, cp].concat(arrows);
       if (!f.ok) {
         fail.textContent = 'frame failed at ' + fmt(f.theta) + ' deg: ' + f.reason;
         kids.forEach(function (k) { k.setAttribute('opacity', 0.15); });
@@ -266,11 +269,12 @@
       kids.forEach(function (k) { k.setAttribute('opacity', arrows.indexOf(k) >= 0 ? 0.75 : k === patBody ? 0.12 : 1); });
       fail.textContent = f.reason !== 'ok' ? f.reason + ' at ' + fmt(f.theta) + ' deg' : '';
       fem.setAttribute('points', pts(place(f.theta, f.hinge, A.fem)));
+      if (A.fem2) fem2.setAttribute('points', pts(place(f.theta, f.hinge, A.fem2)));
       var patPts = place(f.alpha, f.T, A.pat);
       pat.setAttribute('points', pts(patPts));
       /* the patella as a body: its surface and the two tendon attachments */
       patBody.setAttribute('points', pts(patPts.concat([f.qi, f.lo])));
-      setLine(tibia, f.li, f.hinge);
+      setLine(tibia, f.tib[0], f.tib[1]);
       pat.setAttribute('data-origin', f.T[0] + ',' + f.T[1]);
       setLine(quad, f.qi, f.qo);
       setLine(lig, f.lo, f.li);
