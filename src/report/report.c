@@ -15,6 +15,7 @@
 #include "io/json.h"
 #include "kneeopt/design.h"
 #include "kneeopt/hinged.h"
+#include "kneeopt/load.h"
 #include "kneeopt/natural.h"
 #include "kneeopt/status.h"
 #include "kneeopt/version.h"
@@ -497,6 +498,9 @@ static int design_run(FILE *f, ko_problem *p, ko_design_ws *ws,
     }
     st = ko_sweep_run(m, p->theta, NULL, p->fq, p->nframes, p->x0, p->weights,
                       &p->solver, fr, NULL);
+    if (st == KO_OK) /* load.mode measured or rig: each frame's Fq */
+        st = ko_load_apply(&p->load, p->cls, fr, p->nframes,
+                           p->solver.stop_on_failure, NULL);
     if (st != KO_OK) {
         snprintf(err, errlen, "sweep failed: %s", ko_status_str(st));
     } else {
