@@ -33,7 +33,7 @@ extern const char ko_report_css[];
 
 #define SURFACE_SAMPLES 64 /* points drawn of each surface */
 #define ANIM_FRAMES 91     /* at most this many animation frames a design */
-/* A large front is drawn coarser so that the page stays near 1.4 MB:
+/* A large front is drawn coarser so that the page stays under 1.5 MB:
  * about this many bytes for all designs' curves and animations. */
 #define CURVE_BYTES 480000.0
 #define ANIM_BYTES 560000.0
