@@ -81,6 +81,20 @@ if(NOT KNEEOPT_WITH_MPI)
 endif()
 configure_file(src/version.h.in ${PROJECT_BINARY_DIR}/generated/kneeopt/version.h)
 
+# The HTML report's script and style, embedded into the library.
+set(KNEEOPT_REPORT_ASSETS
+    ${PROJECT_SOURCE_DIR}/src/report/assets/report.js
+    ${PROJECT_SOURCE_DIR}/src/report/assets/report.css)
+add_custom_command(
+  OUTPUT ${PROJECT_BINARY_DIR}/generated/report_assets.c
+  COMMAND ${CMAKE_COMMAND} -DOUT=${PROJECT_BINARY_DIR}/generated/report_assets.c
+          -DASSETS=ko_report_js=${PROJECT_SOURCE_DIR}/src/report/assets/report.js,ko_report_css=${PROJECT_SOURCE_DIR}/src/report/assets/report.css
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
+  DEPENDS ${KNEEOPT_REPORT_ASSETS} ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
+  COMMENT "Embedding the report's script and style"
+  VERBATIM)
+list(APPEND KNEEOPT_LIB_SOURCES ${PROJECT_BINARY_DIR}/generated/report_assets.c)
+
 add_library(kneeopt ${KNEEOPT_LIB_SOURCES})
 add_library(kneeopt::kneeopt ALIAS kneeopt)
 target_compile_features(kneeopt PUBLIC c_std_11)
@@ -211,6 +225,20 @@ if(KNEEOPT_BUILD_TESTS)
     set_tests_properties(test_mpi PROPERTIES TIMEOUT 300
       ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=STDOUT;OMP_NUM_THREADS=1")
   endif()
+  # The report in a browser (tests/browser/report_test.mjs): Debian's
+  # chromium driven by playwright-core; skipped (exit 77) when chromium or
+  # tests/browser/node_modules is absent (./setup.sh --browser installs them).
+  find_program(KNEEOPT_NODE node)
+  if(KNEEOPT_NODE)
+    add_test(NAME browser_report
+             COMMAND ${KNEEOPT_NODE} ${PROJECT_SOURCE_DIR}/tests/browser/report_test.mjs
+                     $<TARGET_FILE:kneeopt_exe> ${PROJECT_SOURCE_DIR}
+                     ${PROJECT_BINARY_DIR}/browser_report)
+  else()
+    add_test(NAME browser_report COMMAND sh -c "echo 'SKIP: no node'; exit 77")
+  endif()
+  set_tests_properties(browser_report PROPERTIES SKIP_RETURN_CODE 77
+                       ENVIRONMENT "OMP_NUM_THREADS=2" TIMEOUT 120)
 endif()
 
 # ---------------------------------------------------------------- fuzz
