@@ -505,6 +505,33 @@ static void bad_trial_files_exit_2_naming_them(void **state)
     assert_int_equal(r.status, 2);
     assert_non_null(strstr(r.err, "trial1.mat: no variable 'Fquad'"));
     cli_free(&r);
+    /* a .mat cut short inside its last variable (an interrupted copy):
+     * libmatio 1.5.23 reads it without an error and leaves the missing
+     * samples uninitialised (valgrind showed it), so the file's own tags
+     * must be checked; cut inside the PTMA_vec element, whose tag is at
+     * byte 24920 of the 29792 (MATLAB level-5 layout) */
+    {
+        FILE *in = fopen(KO_SOURCE_DIR "/problems/data/simulator/trial1.mat",
+                         "rb");
+        assert_non_null(in);
+        static char buf[40000];
+        size_t n = fread(buf, 1, sizeof buf, in);
+        fclose(in);
+        assert_int_equal(n, 29792);
+        char tf[512];
+        snprintf(tf, sizeof tf, "%s/cut.mat", tmpdir);
+        FILE *out = fopen(tf, "wb");
+        assert_non_null(out);
+        assert_int_equal(fwrite(buf, 1, n - 300, out), n - 300);
+        fclose(out);
+        problem_with_trials(pf, tf, NULL);
+        r = cli_run("simulate", pf, "-o", tmpdir, NULL);
+        assert_int_equal(r.status, 2);
+        assert_non_null(strstr(r.err, "cut.mat: truncated: the variable at "
+                                      "byte 24920 runs past the end"));
+        assert_non_null(strstr(r.err, "simulate.trials[0]"));
+        cli_free(&r);
+    }
     /* an unknown unit in the problem file names its key */
     problem_with_trials(pf, KO_SOURCE_DIR "/problems/data/simulator/trial1.mat",
                         "  units: {ma_pl: furlong}\n");

@@ -338,9 +338,51 @@ static void quiet_log(int level, char *message)
     (void)message;
 }
 
-static int read_mat(const char *path, const ko_sim_opts *opts,
-                    int time_required, ko_trial_raw *raw, char *err,
-                    size_t errlen)
+/* A level-5 .mat file is a 128-byte header and then data elements, each
+ * an 8-byte tag (type, byte count) and its bytes: miMATRIX (14), padded
+ * to 8 bytes, or miCOMPRESSED (15).  libmatio 1.5.23 reads a variable cut
+ * short by the end of the file without an error, leaving the rest of its
+ * buffer uninitialised, so the tags are walked here: 0 if one runs past
+ * the end of the file (*at its offset), else 1.  The walk stops at the
+ * first tag of another type, whatever follows (it only finds truncation). */
+static int mat5_complete(const char *text, size_t len, size_t *at)
+{
+    if (len < 128)
+        return 0;
+    int swap = text[126] == 'M' && text[127] == 'I';
+    size_t off = 128;
+    while (len - off >= 8) {
+        const unsigned char *u = (const unsigned char *)text + off;
+        unsigned long type, nbytes;
+        if (swap) {
+            type = (unsigned long)u[0] << 24 | (unsigned long)u[1] << 16 |
+                   (unsigned long)u[2] << 8 | u[3];
+            nbytes = (unsigned long)u[4] << 24 | (unsigned long)u[5] << 16 |
+                     (unsigned long)u[6] << 8 | u[7];
+        } else {
+            type = (unsigned long)u[3] << 24 | (unsigned long)u[2] << 16 |
+                   (unsigned long)u[1] << 8 | u[0];
+            nbytes = (unsigned long)u[7] << 24 | (unsigned long)u[6] << 16 |
+                     (unsigned long)u[5] << 8 | u[4];
+        }
+        if (type != 14 && type != 15)
+            return 1;
+        if (nbytes > len - off - 8) {
+            *at = off;
+            return 0;
+        }
+        off += 8 + (size_t)nbytes;
+        if (type == 14 && off % 8)
+            off += 8 - off % 8;
+        if (off >= len)
+            return 1;
+    }
+    return 1;
+}
+
+static int read_mat(const char *path, const char *text, size_t tlen,
+                    const ko_sim_opts *opts, int time_required,
+                    ko_trial_raw *raw, char *err, size_t errlen)
 {
     Mat_LogInitFunc("kneeopt", quiet_log);
     mat_t *mat = Mat_Open(path, MAT_ACC_RDONLY);
@@ -348,6 +390,15 @@ static int read_mat(const char *path, const ko_sim_opts *opts,
     if (!mat) {
         snprintf(err, errlen,
                  "%s: not a MATLAB .mat file (libmatio cannot open it)", path);
+        return KO_ERR_PARSE;
+    }
+    size_t cut = 0;
+    if (Mat_GetVersion(mat) == MAT_FT_MAT5 && !mat5_complete(text, tlen, &cut)) {
+        snprintf(err, errlen,
+                 "%s: truncated: the variable at byte %zu runs past the end "
+                 "of the file (%zu bytes); copy the file again",
+                 path, cut, tlen);
+        Mat_Close(mat);
         return KO_ERR_PARSE;
     }
     size_t n = 0;
@@ -486,7 +537,7 @@ int ko_trial_read(const char *path, const ko_sim_opts *opts,
         snprintf(err, errlen, "%s: empty; not a MATLAB .mat file", path);
         st = KO_ERR_PARSE;
     } else {
-        st = read_mat(path, opts, time_required, raw, err, errlen);
+        st = read_mat(path, text, len, opts, time_required, raw, err, errlen);
     }
     free(text);
     return st;
