@@ -178,6 +178,52 @@ static void units_parse_and_convert(void **state)
 
 /* ------------------------------------------------------------ frames */
 
+/* A trial sampled at 1000 Hz with an 8th-order 5 Hz low-pass (wn 0.01)
+ * is filtered accurately.  Expected values printed by scipy 1.10.1:
+ *   i = arange(3000); x = sin(2 pi 2 i/1000) + 0.3 sin(2 pi 40 i/1000)
+ *       + i/1000
+ *   y = sosfiltfilt(butter(8, 0.01, output="sos"), x, padlen=27)
+ * filtfilt on butter(8, 0.01)'s (b, a) is off from these by up to 1.8e-2
+ * (7.8e-4 at sample 0, 1.8e-2 at sample 2999): the polynomial form's
+ * rounding, which second-order sections avoid.  1e-10: sosfiltfilt and
+ * kneeopt's sections agree to 4e-13 on this signal (both run 3054
+ * samples through 4 sections twice); the margin is for other compilers. */
+static void trial_filter_high_order_low_cutoff(void **state)
+{
+    (void)state;
+    ko_sim_opts o;
+    ko_sim_opts_default(&o);
+    o.fs = 1000.0;
+    o.cutoff = 5.0;
+    o.order = 8;
+    o.stride = 1;
+    o.calibration = 1.0;
+    o.stop_angle = 1e9; /* keep every sample */
+    enum { N = 3000 };
+    static double x[KO_NCH][N];
+    const double pi = 3.14159265358979323846;
+    for (int i = 0; i < N; i++)
+        for (int c = 0; c < KO_NCH; c++)
+            x[c][i] = sin(2 * pi * 2 * i / 1000.0) +
+                      0.3 * sin(2 * pi * 40 * i / 1000.0) + i / 1000.0;
+    ko_trial_raw raw = {N, {x[0], x[1], x[2], x[3], x[4]}, NULL};
+    ko_trial t = {0};
+    char err[256];
+    assert_int_equal(ko_trial_process(&o, &raw, &t, err, sizeof err), KO_OK);
+    assert_int_equal(t.n, N);
+    static const struct {
+        size_t i;
+        double v;
+    } ref[] = {{0, -0.011182923675401586},
+               {1000, 0.9999885453705817},
+               {1500, 1.4999895652952047},
+               {2999, 1.8815729037160978}};
+    for (size_t k = 0; k < 4; k++)
+        for (int c = 0; c < KO_NCH; c++)
+            assert_true(fabs(t.ch[c][ref[k].i] - ref[k].v) < 1e-10);
+    ko_trial_free(&t);
+}
+
 /* A hand-made trial (no filter): flexion 85 + i deg, so the first sample
  * past 90 deg is i = 6; every 5th from 0 up to it keeps samples 0 and 5.
  * With 80 + i the first is i = 11 and 0, 5, 10 are kept; a trial that
@@ -691,6 +737,7 @@ int main(void)
         cmocka_unit_test(butter_matches_scipy),
         cmocka_unit_test(filtfilt_matches_scipy),
         cmocka_unit_test(filter_cutoff_and_zero_phase),
+        cmocka_unit_test(trial_filter_high_order_low_cutoff),
         cmocka_unit_test(units_parse_and_convert),
         cmocka_unit_test(frame_selection_and_calibration),
         cmocka_unit_test(csv_units_are_converted),

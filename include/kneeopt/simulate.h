@@ -100,6 +100,18 @@ int ko_butter_lowpass(int order, double wn, double *b, double *a);
 int ko_filtfilt(const double *b, const double *a, int order, const double *x,
                 size_t n, int padlen, double *y);
 
+/*
+ * ko_filtfilt of the Butterworth low-pass ko_butter_lowpass(order, wn)
+ * (same padding, same steady-state start), run as a cascade of second-
+ * order sections (scipy.signal.sosfiltfilt) rather than on (b, a), whose
+ * polynomial loses accuracy at high orders and low wn (at order 8 and wn
+ * 0.01 filtfilt on (b, a) is off by 6e-3 of the signal).  The trial
+ * processing uses this.  Returns KO_OK, KO_ERR_ARG (order, wn, padlen >=
+ * n, n < 2) or KO_ERR_NOMEM.
+ */
+int ko_butter_filtfilt(int order, double wn, const double *x, size_t n,
+                       int padlen, double *y);
+
 /* How trials are processed (the `simulate:` section of a problem file). */
 typedef struct ko_sim_opts {
     double fs;          /* sampling rate (Hz) */

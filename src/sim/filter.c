@@ -171,3 +171,99 @@ int ko_filtfilt(const double *b, const double *a, int order, const double *x,
     free(e);
     return KO_OK;
 }
+
+/* The same design as ko_butter_lowpass, kept as a cascade of second-order
+ * sections (and one first-order section for an odd order), each with unit
+ * gain at DC, as scipy.signal.butter(..., output="sos").  Expanding the
+ * poles into one polynomial (b, a) loses accuracy fast as the order rises
+ * and wn falls: against scipy's sosfiltfilt, filtfilt on (b, a) is off by
+ * 2e-2 of the signal at order 6 and wn 0.002 and by 6e-3 at order 8 and
+ * wn 0.01 (e.g. 1000 Hz sampling, 5 Hz cut-off), and at order 8 and wn
+ * 0.005 its rounded poles leave the unit circle.  sec[s] = {b0, b1, b2,
+ * a1, a2}. */
+static int butter_sections(int order, double wn, double sec[][5])
+{
+    const double pi = 3.14159265358979323846;
+    const double fs = 2.0, warped = 2.0 * fs * tan(pi * wn / fs);
+    int ns = 0;
+    /* poles k and order-1-k are conjugates; k = (order-1)/2 is real when
+     * the order is odd */
+    for (int k = 0; k < order / 2; k++) {
+        double m = (double)(-order + 1 + 2 * k);
+        double arg = pi * m / (2.0 * order);
+        double complex pa = -cpx(cos(arg), sin(arg)) * warped;
+        double complex p = (2.0 * fs + pa) / (2.0 * fs - pa);
+        double a1 = -2.0 * creal(p), a2 = creal(p) * creal(p) +
+                                          cimag(p) * cimag(p);
+        double g = (1.0 + a1 + a2) / 4.0; /* zeros at -1, -1: b = g (1 2 1) */
+        double *s = sec[ns++];
+        s[0] = g;
+        s[1] = 2.0 * g;
+        s[2] = g;
+        s[3] = a1;
+        s[4] = a2;
+    }
+    if (order % 2) {
+        /* m = 0: the real pole -warped */
+        double complex p = (2.0 * fs - warped) / (2.0 * fs + warped);
+        double a1 = -creal(p), g = (1.0 + a1) / 2.0;
+        double *s = sec[ns++];
+        s[0] = g;
+        s[1] = g;
+        s[2] = 0.0;
+        s[3] = a1;
+        s[4] = 0.0;
+    }
+    return ns;
+}
+
+/* The sections in turn over e (DF2T), each starting in its steady state
+ * for the constant input e[0]: with unit DC gain every section's input and
+ * output are then e[0] (scipy sosfilt_zi times e[0]). */
+static void sosfilt(double sec[][5], int ns, double *e, size_t n)
+{
+    for (int s = 0; s < ns; s++) {
+        const double *c = sec[s];
+        double z1 = (c[2] - c[4]) * e[0];
+        double z0 = (c[1] - c[3]) * e[0] + z1;
+        for (size_t i = 0; i < n; i++) {
+            double xi = e[i], yi = c[0] * xi + z0;
+            z0 = c[1] * xi - c[3] * yi + z1;
+            z1 = c[2] * xi - c[4] * yi;
+            e[i] = yi;
+        }
+    }
+}
+
+int ko_butter_filtfilt(int order, double wn, const double *x, size_t n,
+                       int padlen, double *y)
+{
+    if (order < 1 || order > KO_SIM_MAX_ORDER || !(wn > 0.0 && wn < 1.0) ||
+        !x || !y)
+        return KO_ERR_ARG;
+    size_t pad = padlen < 0 ? (size_t)(3 * (order + 1)) : (size_t)padlen;
+    if (n < 2 || pad >= n)
+        return KO_ERR_ARG;
+    double sec[(KO_SIM_MAX_ORDER + 1) / 2][5];
+    int ns = butter_sections(order, wn, sec);
+    size_t ne = n + 2 * pad;
+    double *e = malloc(ne * sizeof *e);
+    if (!e)
+        return KO_ERR_NOMEM;
+    for (size_t i = 0; i < pad; i++) {
+        e[i] = 2.0 * x[0] - x[pad - i];
+        e[pad + n + i] = 2.0 * x[n - 1] - x[n - 2 - i];
+    }
+    memcpy(e + pad, x, n * sizeof *x);
+    sosfilt(sec, ns, e, ne);
+    for (size_t i = 0; i < ne / 2; i++) {
+        double t = e[i];
+        e[i] = e[ne - 1 - i];
+        e[ne - 1 - i] = t;
+    }
+    sosfilt(sec, ns, e, ne);
+    for (size_t i = 0; i < n; i++)
+        y[i] = e[ne - 1 - pad - i];
+    free(e);
+    return KO_OK;
+}

@@ -160,6 +160,7 @@ int ko_trial_process(const ko_sim_opts *o, const ko_trial_raw *raw,
                      o->cutoff, 0.5 * o->fs);
             return KO_ERR_INPUT;
         }
+        /* a design the filter refuses (order, wn) is refused here too */
         if ((st = ko_butter_lowpass(o->order, o->cutoff / (0.5 * o->fs), b,
                                     a)) != KO_OK)
             return st;
@@ -171,7 +172,8 @@ int ko_trial_process(const ko_sim_opts *o, const ko_trial_raw *raw,
             goto done;
         }
         if (o->cutoff > 0.0)
-            st = ko_filtfilt(b, a, o->order, raw->ch[c], n, o->padlen, f[c]);
+            st = ko_butter_filtfilt(o->order, o->cutoff / (0.5 * o->fs),
+                                    raw->ch[c], n, o->padlen, f[c]);
         else
             memcpy(f[c], raw->ch[c], n * sizeof *f[c]);
         if (st != KO_OK)
