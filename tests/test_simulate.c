@@ -301,6 +301,17 @@ static void csv_units_are_converted(void **state)
     assert_true(fabs(r.ch[KO_CH_MAPL][1] - 4.8) < 1e-15);
     assert_true(fabs(r.time[1] - 0.01) < 1e-18);
     ko_trial_raw_free(&r);
+    /* the same file as a spreadsheet saves it: a UTF-8 byte-order mark
+     * before the header (without the skip the first column's name would
+     * be "\xEF\xBB\xBFt" and the time column missing) */
+    char bom[512];
+    snprintf(bom, sizeof bom, "\xEF\xBB\xBF%s", ok);
+    assert_int_equal(ko_trial_parse_csv("x.csv", bom, strlen(bom), &o, 1, &r,
+                                        err, sizeof err),
+                     KO_OK);
+    assert_int_equal(r.n, 2);
+    assert_true(fabs(r.time[1] - 0.01) < 1e-18);
+    ko_trial_raw_free(&r);
 }
 
 /* ------------------------------------------------------------ synthetic */

@@ -130,6 +130,11 @@ int ko_trial_parse_csv(const char *path, const char *text, size_t len,
                  path);
         return KO_ERR_PARSE;
     }
+    /* a UTF-8 byte-order mark before the header (spreadsheets write one) */
+    if (len >= 3 && !memcmp(text, "\xEF\xBB\xBF", 3)) {
+        text += 3;
+        len -= 3;
+    }
     ko_lines_init(&it, text, len);
     /* the header: the first line that is neither blank nor a comment */
     int have_header = 0, hline = 0;
