@@ -152,6 +152,25 @@ static void failed_frames_are_marked_gaps_over_the_whole_range(void **state)
     assert_int_equal(svg_texts_equal(&d, "alpha (deg)"), 1);
     svg_free(&d);
     cli_free(&r);
+    /* a sweep whose every frame fails (the ligament far too long: the
+     * contact point is off the patellar surface from 0 deg on) has no
+     * finite point, and still shows its gap over 0-90 deg, the cross and
+     * the count, not just "no data" */
+    r = cli_run("sweep", THESIS, "--set", "ligament.length=100", "--plot",
+                in(dir, "all.svg"), NULL);
+    assert_int_equal(r.status, 1);
+    assert_int_equal(count_lines(r.out), 452);
+    d = svg_read(in(dir, "all.svg"));
+    assert_true(d.ok);
+    assert_int_equal(svg_count(&d, "rect", "gap"), 3);
+    /* a cross at the foot of each panel and one in each legend */
+    assert_int_equal(svg_count(&d, "path", "gap-marker"), 3 + 3);
+    assert_non_null(svg_text(&d, NULL, "failed frames (451)"));
+    assert_int_equal(svg_texts_equal(&d, "0"), 3);
+    assert_int_equal(svg_texts_equal(&d, "90"), 3);
+    assert_int_equal(svg_texts_equal(&d, "no data"), 3);
+    svg_free(&d);
+    cli_free(&r);
     /* a sweep without failures has no gap */
     r = cli_run("sweep", THESIS, "-q", "--plot", in(dir, "ok.svg"), NULL);
     assert_int_equal(r.status, 0);

@@ -534,7 +534,7 @@ static void draw_grid(FILE *fp, const axis *ax, const axis *ay, double x0,
 
 /*
  * Frame, outward tick marks and tick labels of a plot area at (x0, y0)
- * of size w x h.  ax/ay NULL: frame only.
+ * of size w x h.  ax NULL: frame only; ay NULL: no y ticks.
  */
 static void draw_axes(FILE *fp, const axis *ax, const axis *ay, double x0,
                       double y0, double w, double h)
@@ -547,7 +547,7 @@ static void draw_axes(FILE *fp, const axis *ax, const axis *ay, double x0,
          "fill=\"none\" stroke=\"%s\" stroke-width=\"1\" "
          "shape-rendering=\"crispEdges\"/>\n",
          x0, y0, w, h, COL_FRAME);
-    if (!ax || !ay)
+    if (!ax)
         return;
     emit(fp,
          "<path fill=\"none\" stroke=\"%s\" stroke-width=\"1\" "
@@ -556,7 +556,7 @@ static void draw_axes(FILE *fp, const axis *ax, const axis *ay, double x0,
     for (k = ax->k0; k <= ax->k1; k += 1.0)
         emit(fp, "M%n %nv%n", axis_map(ax, tick_value(ax, k), x0, w), y0 + h,
              TICK_LEN);
-    for (k = ay->k0; k <= ay->k1; k += 1.0)
+    for (k = ay ? ay->k0 : 1.0; ay && k <= ay->k1; k += 1.0)
         emit(fp, "M%n %nh%n", x0, axis_map(ay, tick_value(ay, k), y0 + h, -h),
              -TICK_LEN);
     fputs("\"/>\n", fp);
@@ -568,7 +568,7 @@ static void draw_axes(FILE *fp, const axis *ax, const axis *ay, double x0,
              axis_map(ax, tick_value(ax, k), x0, w),
              y0 + h + TICK_LEN + FS_TICK + 1.0, buf);
     }
-    for (k = ay->k0; k <= ay->k1; k += 1.0) {
+    for (k = ay ? ay->k0 : 1.0; ay && k <= ay->k1; k += 1.0) {
         axis_label(ay, tick_value(ay, k), buf, sizeof buf);
         emit(fp, "<text x=\"%n\" y=\"%n\" text-anchor=\"end\">%m</text>\n",
              x0 - TICK_LEN - 3.0,
@@ -659,6 +659,7 @@ static int has_text(const char *s)
 typedef struct plot_info {
     axis ax, ay;
     int has_data; /* at least one finite point */
+    int gaps_only; /* no finite point but gaps: the x axis spans them */
     double ylabw; /* widest y tick label (px) */
     double legw;  /* legend width (px), 0 = no legend */
     int cbar;     /* 1: series coloured by cval over [clo, chi] */
@@ -832,11 +833,14 @@ static void plot_layout(const ko_plot_panel *pa, plot_info *pi)
         }
     }
     pi->has_data = xlo <= xhi;
-    for (i = 0; pi->has_data && i < pa->ngaps; i++)
+    /* the gaps widen the x range; with no finite point they make it (a
+     * sweep whose every frame failed still shows where and how many) */
+    for (i = 0; i < pa->ngaps; i++)
         if (isfinite(pa->gaps[i].lo) && isfinite(pa->gaps[i].hi)) {
             xlo = fmin(xlo, pa->gaps[i].lo);
             xhi = fmax(xhi, pa->gaps[i].hi);
         }
+    pi->gaps_only = !pi->has_data && xlo <= xhi;
     if (pa->ngaps && has_text(pa->gap_label)) {
         tw = fmax(tw, CHAR_EM * FS_LEGEND *
                           (double)text_len(pa->gap_label));
@@ -856,9 +860,11 @@ static void plot_layout(const ko_plot_panel *pa, plot_info *pi)
         axis_fit(&pi->ay, ylo, yhi, 0.06, PLOT_H, 0);
         pi->ylabw = axis_label_width(&pi->ay, FS_TICK);
     } else {
+        if (pi->gaps_only)
+            axis_fit(&pi->ax, xlo, xhi, 0.04, PLOT_W, 1);
         pi->ylabw = 0.0;
     }
-    pi->legw = nleg > 0 && pi->has_data
+    pi->legw = nleg > 0 && (pi->has_data || pi->gaps_only)
                    ? LEG_SAMPLE + 8.0 + fmin(tw, LEG_TEXT_MAX)
                    : 0.0;
 }
@@ -1276,6 +1282,15 @@ static void plot_panel(FILE *fp, const ko_plot_panel *pa, const plot_info *pi,
         draw_axes(fp, &pi->ax, &pi->ay, x0, y0, PLOT_W, PLOT_H);
         if (pi->legw > 0.0)
             draw_legend(fp, pa, pi, p, legx, y0, LEG_TEXT_MAX); /* as laid out */
+    } else if (pi->gaps_only) {
+        /* nothing solved: the gaps over an x axis of their own, the
+         * legend counting them, no y axis to read */
+        draw_gaps(fp, pa, pi, x0, y0);
+        draw_gap_marks(fp, pa, pi, x0, y0);
+        draw_axes(fp, &pi->ax, NULL, x0, y0, PLOT_W, PLOT_H);
+        draw_nodata(fp, x0, y0, PLOT_W, PLOT_H);
+        if (pi->legw > 0.0)
+            draw_legend(fp, pa, pi, p, legx, y0, LEG_TEXT_MAX);
     } else {
         draw_axes(fp, NULL, NULL, x0, y0, PLOT_W, PLOT_H);
         draw_nodata(fp, x0, y0, PLOT_W, PLOT_H);

@@ -111,7 +111,9 @@ typedef struct ko_plot_panel {
  * scripts can read the picture back.  Axis ranges
  * cover the finite data with small margins; a constant series gets a
  * range around its value; a panel without finite data shows its frame
- * and "no data".
+ * and "no data" (and, if it has gaps, an x axis over them with the gaps,
+ * their crosses and their legend entry: a sweep whose every frame failed
+ * still says where and how many).
  *
  * Returns KO_OK; KO_ERR_ARG for NULL path/panels, npanels == 0, a series
  * with n > 0 and NULL x or y, or an unknown style (err says which panel
