@@ -225,6 +225,46 @@ static void sweep_plot_title_names_the_sets(void **state)
     assert_int_equal(remove_tmpdir(dir), 0);
 }
 
+/* Two outputs of one command naming the same file would leave only the
+ * last written (the plot over the CSV): refused before any work. */
+static void two_outputs_in_one_file_are_refused(void **state)
+{
+    (void)state;
+    char dir[64], csv[160], dcsv[170];
+    make_tmpdir(dir, sizeof dir);
+    snprintf(csv, sizeof csv, "%s/x.csv", dir);
+    snprintf(dcsv, sizeof dcsv, "%s/./x.csv", dir);
+    cli_result r = cli_run("sweep", THESIS, "-q", "-o", csv, "--plot", csv,
+                           NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "are the same file"));
+    assert_non_null(strstr(r.err, "--plot"));
+    assert_null(slurp_file(csv)); /* nothing written */
+    cli_free(&r);
+    write_file(csv, "kept\n"); /* an existing file under two names */
+    r = cli_run("evaluate", DESIGN, "-q", "-o", csv, "--curves", dcsv, NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "--curves"));
+    cli_free(&r);
+    r = cli_run("evaluate", DESIGN, "-q", "--curves", csv, "--plot", csv,
+                NULL);
+    assert_int_equal(r.status, 2);
+    cli_free(&r);
+    r = cli_run("evaluate", DESIGN, "-q", "-o", csv, "--plot", csv, NULL);
+    assert_int_equal(r.status, 2);
+    cli_free(&r);
+    char *kept = slurp_file(csv);
+    assert_non_null(kept);
+    assert_string_equal(kept, "kept\n");
+    free(kept);
+    /* standard output twice is not a file */
+    r = cli_run("sweep", THESIS, "-q", "-o", "-", "--set", "flexion.step=10",
+                NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    assert_int_equal(remove_tmpdir(dir), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -232,6 +272,7 @@ int main(void)
         cmocka_unit_test(sweep_and_evaluate_curves_agree_on_a_shape_mode),
         cmocka_unit_test(a_shape_mode_the_problem_lacks_is_named),
         cmocka_unit_test(sweep_plot_title_names_the_sets),
+        cmocka_unit_test(two_outputs_in_one_file_are_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

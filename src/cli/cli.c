@@ -509,6 +509,31 @@ int ko_cli_refuse_problem_output(FILE *err, const char *cmd,
                               what, path);
 }
 
+static const char *skip_dot_slash(const char *s)
+{
+    while (s[0] == '.' && s[1] == '/') {
+        s += 2;
+        while (*s == '/')
+            s++;
+    }
+    return s;
+}
+
+int ko_cli_refuse_same_output(FILE *err, const char *cmd, const char *what_a,
+                              const char *a, const char *what_b,
+                              const char *b)
+{
+    if (!a || !b || !strcmp(a, "-") || !strcmp(b, "-"))
+        return KO_EXIT_OK;
+    if (strcmp(skip_dot_slash(a), skip_dot_slash(b)) != 0 &&
+        !ko_same_file(a, b))
+        return KO_EXIT_OK;
+    return ko_cli_usage_error(err, cmd,
+                              "%s %s and %s %s are the same file: one would "
+                              "overwrite the other; name two files",
+                              what_a, a, what_b, b);
+}
+
 void ko_cli_note_threads(FILE *err, int threads, int quiet)
 {
     int cores = omp_get_num_procs();

@@ -53,6 +53,14 @@ int ko_cli_refuse_problem_output(FILE *err, const char *cmd,
                                  const char *problem, const char *what,
                                  const char *path);
 
+/* KO_EXIT_USAGE with a message when two output files of one command
+ * (options what_a and what_b) are the same file, which would leave only
+ * the one written last: the same name (after any leading "./") or, if
+ * both exist, the same inode.  Either path NULL or "-": KO_EXIT_OK. */
+int ko_cli_refuse_same_output(FILE *err, const char *cmd, const char *what_a,
+                              const char *a, const char *what_b,
+                              const char *b);
+
 /* A note on err (unless quiet) when threads (0 = the default) is more
  * than the processors this process may use: the extra threads only share
  * them. */

@@ -139,7 +139,13 @@ int ko_cmd_evaluate(int argc, char *const *argv, FILE *out, FILE *err)
         (rc = ko_cli_refuse_problem_output(err, "evaluate", problem, "--curves",
                                            curves)) != KO_EXIT_OK ||
         (rc = ko_cli_refuse_problem_output(err, "evaluate", problem, "--plot",
-                                           plot)) != KO_EXIT_OK)
+                                           plot)) != KO_EXIT_OK ||
+        (rc = ko_cli_refuse_same_output(err, "evaluate", "-o", output,
+                                        "--curves", curves)) != KO_EXIT_OK ||
+        (rc = ko_cli_refuse_same_output(err, "evaluate", "-o", output,
+                                        "--plot", plot)) != KO_EXIT_OK ||
+        (rc = ko_cli_refuse_same_output(err, "evaluate", "--curves", curves,
+                                        "--plot", plot)) != KO_EXIT_OK)
         return rc;
 
     /* Design-variable --set values go to the design vector; the others

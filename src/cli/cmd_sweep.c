@@ -52,7 +52,9 @@ int ko_cmd_sweep(int argc, char *const *argv, FILE *out, FILE *err)
     if ((rc = ko_cli_refuse_problem_output(err, "sweep", problem, "-o",
                                            output)) != KO_EXIT_OK ||
         (rc = ko_cli_refuse_problem_output(err, "sweep", problem, "--plot",
-                                           plot)) != KO_EXIT_OK)
+                                           plot)) != KO_EXIT_OK ||
+        (rc = ko_cli_refuse_same_output(err, "sweep", "-o", output, "--plot",
+                                        plot)) != KO_EXIT_OK)
         return rc;
 
     char msg[1024] = "";
