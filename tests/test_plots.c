@@ -215,6 +215,32 @@ static void a_110_case_study_draws_every_case(void **state)
     assert_true(svg_texts_equal(&d, "tubercle.length (cm)") >= 1);
     svg_free(&d);
     free(sum);
+    /* a two-key study whose first key has one value: coloured by the
+     * second, which varies (by the first, all 13 cases were one colour) */
+    write_file(in(dir, "one_x.yaml"),
+               "base: " KO_SOURCE_DIR "/problems/hinged_thesis.yaml\n"
+               "flexion: {start: 0, stop: 90, step: 10}\n"
+               "study:\n"
+               "  name: one hinge, 13 ligaments\n"
+               "  vary:\n"
+               "    - {key: hinge.x, values: [3.4]}\n"
+               "    - key: ligament.length\n"
+               "      offsets: {start: -0.3, stop: 0.3, count: 13}\n");
+    r = cli_run("study", in(dir, "one_x.yaml"), "-o", in(dir, "one_x"), "-q",
+                NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    d = svg_read(in(dir, "one_x/curves.svg"));
+    assert_true(d.ok);
+    assert_int_equal(svg_count(&d, "rect", "cbar"), 3);
+    assert_non_null(svg_text(&d, "cbar-label", "ligament.length (cm)"));
+    assert_null(svg_text(&d, "cbar-label", "hinge.x"));
+    assert_non_null(
+        svg_text(&d, "note", "13 cases by colour of ligament.length, 1 of "
+                             "hinge.x each"));
+    /* no summary_angles, so no heat maps for the note to point to */
+    assert_null(svg_text(&d, "note", "heat maps"));
+    svg_free(&d);
     /* a small study keeps a legend entry per case, the nominal one first */
     r = cli_run("study", KO_SOURCE_DIR "/problems/thesis_hinge_ap.yaml", "-o",
                 in(dir, "ap"), "-q", NULL);

@@ -43,6 +43,9 @@ static int write_curves(const char *path, const char *name,
     const ko_study_def *sd = &p->study;
     const size_t nc = r->ncases, nf = r->nframes;
     const int by_colour = nc > KO_STUDY_PLOT_LEGEND_MAX && sd->naxes > 0;
+    /* the colour key: the first, unless it holds one value only (every
+     * case would have the same colour); then the second */
+    const int ck = sd->naxes == 2 && sd->axes[0].n < 2 ? 1 : 0;
     int st = KO_ERR_NOMEM;
     double *x = malloc(nf * sizeof *x);
     double *y = malloc(NQ * nc * nf * sizeof *y);
@@ -63,18 +66,20 @@ static int write_curves(const char *path, const char *name,
         labels[i][0] = '\0';
         if (by_colour && (long)i == r->nominal)
             len = snprintf(labels[i], sizeof labels[i], "nominal: ");
-        for (int a = 0; a < sd->naxes; a++)
+        /* (a label cut at its size, never written past it) */
+        for (int a = 0; a < sd->naxes && (size_t)len < sizeof labels[i]; a++)
             len += snprintf(labels[i] + len, sizeof labels[i] - (size_t)len,
                             "%s%s = %.5g (%+.3g)", a ? ", " : "",
                             sd->axes[a].key, c->values[a], c->offsets[a]);
     }
     if (by_colour) {
-        key_label(p, sd->axes[0].key, cbar, sizeof cbar);
+        key_label(p, sd->axes[ck].key, cbar, sizeof cbar);
         if (sd->naxes == 2)
             snprintf(note, sizeof note,
-                     "%zu cases by colour of %s, %zu of %s each "
-                     "(heat maps: both)",
-                     nc, sd->axes[0].key, sd->axes[1].n, sd->axes[1].key);
+                     "%zu cases by colour of %s, %zu of %s each%s", nc,
+                     sd->axes[ck].key, sd->axes[1 - ck].n,
+                     sd->axes[1 - ck].key,
+                     sd->nangles > 0 ? " (heat maps: both)" : "");
         else
             snprintf(note, sizeof note, "%zu cases, by colour of %s", nc,
                      sd->axes[0].key);
@@ -97,7 +102,7 @@ static int write_curves(const char *path, const char *name,
             s->n = nf;
             s->style = KO_PLOT_LINE;
             s->highlight = (long)i == r->nominal;
-            s->cval = sd->naxes > 0 ? c->values[0] : 0.0;
+            s->cval = sd->naxes > 0 ? c->values[ck] : 0.0;
         }
         panels[np].title = qty[q];
         panels[np].xlabel = "knee flexion theta (deg)";
