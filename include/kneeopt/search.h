@@ -191,8 +191,8 @@ int ko_search_algorithm_check(const char *name);
 
 /*
  * Runs a design-space search and writes into opts->dir (atomically):
- * pareto.csv, run.json, front.svg and curves/ (see `kneeopt optimize
- * --help`), with evaluations.bin as the record that --resume continues
+ * pareto.csv, run.json, curves/ and, when opts->plot_front draws it,
+ * front.svg (see `kneeopt optimize --help`), with evaluations.bin as the record that --resume continues
  * from and evaluations.csv (opts->csv) growing with it batch by batch.
  * While it runs the other outputs are rewritten about every
  * opts->refresh_seconds, between batches.
