@@ -50,11 +50,13 @@ static int count_lines(const char *s)
  * variables as --set values (the shape modes among them).  The sweep's
  * objectives, recomputed here from the sweep CSV's columns (the mean of
  * ma_eff and the max of Fr over the frames, as problems/hinge_design.yaml
- * defines them), equal the row's to 1e-12 relative.  Why that tolerance:
- * the sweep of a design is the search's own evaluation of it, so the
- * frames are the same doubles; with --exact the CSV reads back to them
- * bit for bit, and what is left is the order of the 451-term sum of the
- * mean, a few hundred ulp at most (451 * 1.1e-16 = 5e-14 relative).  The
+ * defines them), equal the row's exactly.  Why exactly: the sweep of a
+ * design is the search's own evaluation of it, so the frames are the same
+ * doubles; with --exact the CSV reads back to them bit for bit, and the
+ * mean here sums them in the same order as the library's aggregate
+ * (src/design/design.c: frame by frame, then / n), so it is the same
+ * double.  (A tolerance of 1e-12 relative, as before, passed without
+ * --exact too: the default 12 significant digits are within 5e-13.)  The
  * default 12-digit CSV equals the search's curves/ file byte for byte.
  */
 static void pareto_rows_sweep_to_their_own_objectives(void **state)
@@ -131,8 +133,8 @@ static void pareto_rows_sweep_to_their_own_objectives(void **state)
         }
         assert_int_equal(n, 451);
         double ma = field(l, cma), fr = field(l, cfr);
-        assert_true(fabs(sum / n - ma) <= 1e-12 * fabs(ma));
-        assert_true(fabs(frmax - fr) <= 1e-12 * fabs(fr));
+        assert_true(sum / n == ma);
+        assert_true(frmax == fr);
         free(csv);
     }
     assert_true(rows >= 1);
