@@ -259,6 +259,22 @@ static void two_outputs_in_one_file_are_refused(void **state)
     assert_non_null(kept);
     assert_string_equal(kept, "kept\n");
     free(kept);
+    /* a directory as an output file: refused before the work, exit 2 */
+    r = cli_run("sweep", THESIS, "-q", "--plot", dir, NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "is a directory"));
+    assert_string_equal(r.out, "");
+    cli_free(&r);
+    r = cli_run("sweep", THESIS, "-q", "-o", dir, NULL);
+    assert_int_equal(r.status, 2);
+    cli_free(&r);
+    r = cli_run("evaluate", DESIGN, "-q", "--curves", dir, NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "--curves"));
+    cli_free(&r);
+    r = cli_run("evaluate", DESIGN, "-q", "--plot", dir, NULL);
+    assert_int_equal(r.status, 2);
+    cli_free(&r);
     /* standard output twice is not a file */
     r = cli_run("sweep", THESIS, "-q", "-o", "-", "--set", "flexion.step=10",
                 NULL);

@@ -11,6 +11,7 @@
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 static const char usage_main[] =
@@ -501,6 +502,13 @@ int ko_cli_refuse_problem_output(FILE *err, const char *cmd,
                                  const char *problem, const char *what,
                                  const char *path)
 {
+    struct stat sb;
+    if (path && strcmp(path, "-") != 0 && stat(path, &sb) == 0 &&
+        S_ISDIR(sb.st_mode))
+        return ko_cli_usage_error(err, cmd,
+                                  "%s %s is a directory; name a file (in it, "
+                                  "for example %s/out)",
+                                  what, path, path);
     if (!path || !ko_same_file(path, problem))
         return KO_EXIT_OK;
     return ko_cli_usage_error(err, cmd,

@@ -47,8 +47,9 @@ int ko_cli_usage_error(FILE *err, const char *cmd, const char *fmt, ...);
 int ko_cli_show_progress(FILE *err, int forced, int quiet);
 
 /* KO_EXIT_USAGE with a message when file `path` (given with option
- * `what`) is the problem file being read, which it would overwrite; else
- * KO_EXIT_OK.  NULL path: KO_EXIT_OK. */
+ * `what`) is the problem file being read, which it would overwrite, or an
+ * existing directory (which would fail only after the work); else
+ * KO_EXIT_OK.  NULL path or "-": KO_EXIT_OK. */
 int ko_cli_refuse_problem_output(FILE *err, const char *cmd,
                                  const char *problem, const char *what,
                                  const char *path);
