@@ -50,11 +50,13 @@ static int count_lines(const char *s)
  * variables as --set values (the shape modes among them).  The sweep's
  * objectives, recomputed here from the sweep CSV's columns (the mean of
  * ma_eff and the max of Fr over the frames, as problems/hinge_design.yaml
- * defines them), equal the row's to 1e-12 relative.  Why that tolerance:
- * the sweep of a design is the search's own evaluation of it, so the
- * frames are the same doubles; with --exact the CSV reads back to them
- * bit for bit, and what is left is the order of the 451-term sum of the
- * mean, a few hundred ulp at most (451 * 1.1e-16 = 5e-14 relative).  The
+ * defines them), equal the row's exactly.  Why exactly: the sweep of a
+ * design is the search's own evaluation of it, so the frames are the same
+ * doubles; with --exact the CSV reads back to them bit for bit, and the
+ * mean here sums them in the same order as the library's aggregate
+ * (src/design/design.c: frame by frame, then / n), so it is the same
+ * double.  (A tolerance of 1e-12 relative, as before, passed without
+ * --exact too: the default 12 significant digits are within 5e-13.)  The
  * default 12-digit CSV equals the search's curves/ file byte for byte.
  */
 static void pareto_rows_sweep_to_their_own_objectives(void **state)
@@ -131,8 +133,8 @@ static void pareto_rows_sweep_to_their_own_objectives(void **state)
         }
         assert_int_equal(n, 451);
         double ma = field(l, cma), fr = field(l, cfr);
-        assert_true(fabs(sum / n - ma) <= 1e-12 * fabs(ma));
-        assert_true(fabs(frmax - fr) <= 1e-12 * fabs(fr));
+        assert_true(sum / n == ma);
+        assert_true(frmax == fr);
         free(csv);
     }
     assert_true(rows >= 1);
@@ -225,6 +227,62 @@ static void sweep_plot_title_names_the_sets(void **state)
     assert_int_equal(remove_tmpdir(dir), 0);
 }
 
+/* Two outputs of one command naming the same file would leave only the
+ * last written (the plot over the CSV): refused before any work. */
+static void two_outputs_in_one_file_are_refused(void **state)
+{
+    (void)state;
+    char dir[64], csv[160], dcsv[170];
+    make_tmpdir(dir, sizeof dir);
+    snprintf(csv, sizeof csv, "%s/x.csv", dir);
+    snprintf(dcsv, sizeof dcsv, "%s/./x.csv", dir);
+    cli_result r = cli_run("sweep", THESIS, "-q", "-o", csv, "--plot", csv,
+                           NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "are the same file"));
+    assert_non_null(strstr(r.err, "--plot"));
+    assert_null(slurp_file(csv)); /* nothing written */
+    cli_free(&r);
+    write_file(csv, "kept\n"); /* an existing file under two names */
+    r = cli_run("evaluate", DESIGN, "-q", "-o", csv, "--curves", dcsv, NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "--curves"));
+    cli_free(&r);
+    r = cli_run("evaluate", DESIGN, "-q", "--curves", csv, "--plot", csv,
+                NULL);
+    assert_int_equal(r.status, 2);
+    cli_free(&r);
+    r = cli_run("evaluate", DESIGN, "-q", "-o", csv, "--plot", csv, NULL);
+    assert_int_equal(r.status, 2);
+    cli_free(&r);
+    char *kept = slurp_file(csv);
+    assert_non_null(kept);
+    assert_string_equal(kept, "kept\n");
+    free(kept);
+    /* a directory as an output file: refused before the work, exit 2 */
+    r = cli_run("sweep", THESIS, "-q", "--plot", dir, NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "is a directory"));
+    assert_string_equal(r.out, "");
+    cli_free(&r);
+    r = cli_run("sweep", THESIS, "-q", "-o", dir, NULL);
+    assert_int_equal(r.status, 2);
+    cli_free(&r);
+    r = cli_run("evaluate", DESIGN, "-q", "--curves", dir, NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "--curves"));
+    cli_free(&r);
+    r = cli_run("evaluate", DESIGN, "-q", "--plot", dir, NULL);
+    assert_int_equal(r.status, 2);
+    cli_free(&r);
+    /* standard output twice is not a file */
+    r = cli_run("sweep", THESIS, "-q", "-o", "-", "--set", "flexion.step=10",
+                NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    assert_int_equal(remove_tmpdir(dir), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -232,6 +290,7 @@ int main(void)
         cmocka_unit_test(sweep_and_evaluate_curves_agree_on_a_shape_mode),
         cmocka_unit_test(a_shape_mode_the_problem_lacks_is_named),
         cmocka_unit_test(sweep_plot_title_names_the_sets),
+        cmocka_unit_test(two_outputs_in_one_file_are_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -152,6 +152,25 @@ static void failed_frames_are_marked_gaps_over_the_whole_range(void **state)
     assert_int_equal(svg_texts_equal(&d, "alpha (deg)"), 1);
     svg_free(&d);
     cli_free(&r);
+    /* a sweep whose every frame fails (the ligament far too long: the
+     * contact point is off the patellar surface from 0 deg on) has no
+     * finite point, and still shows its gap over 0-90 deg, the cross and
+     * the count, not just "no data" */
+    r = cli_run("sweep", THESIS, "--set", "ligament.length=100", "--plot",
+                in(dir, "all.svg"), NULL);
+    assert_int_equal(r.status, 1);
+    assert_int_equal(count_lines(r.out), 452);
+    d = svg_read(in(dir, "all.svg"));
+    assert_true(d.ok);
+    assert_int_equal(svg_count(&d, "rect", "gap"), 3);
+    /* a cross at the foot of each panel and one in each legend */
+    assert_int_equal(svg_count(&d, "path", "gap-marker"), 3 + 3);
+    assert_non_null(svg_text(&d, NULL, "failed frames (451)"));
+    assert_int_equal(svg_texts_equal(&d, "0"), 3);
+    assert_int_equal(svg_texts_equal(&d, "90"), 3);
+    assert_int_equal(svg_texts_equal(&d, "no data"), 3);
+    svg_free(&d);
+    cli_free(&r);
     /* a sweep without failures has no gap */
     r = cli_run("sweep", THESIS, "-q", "--plot", in(dir, "ok.svg"), NULL);
     assert_int_equal(r.status, 0);
@@ -196,6 +215,32 @@ static void a_110_case_study_draws_every_case(void **state)
     assert_true(svg_texts_equal(&d, "tubercle.length (cm)") >= 1);
     svg_free(&d);
     free(sum);
+    /* a two-key study whose first key has one value: coloured by the
+     * second, which varies (by the first, all 13 cases were one colour) */
+    write_file(in(dir, "one_x.yaml"),
+               "base: " KO_SOURCE_DIR "/problems/hinged_thesis.yaml\n"
+               "flexion: {start: 0, stop: 90, step: 10}\n"
+               "study:\n"
+               "  name: one hinge, 13 ligaments\n"
+               "  vary:\n"
+               "    - {key: hinge.x, values: [3.4]}\n"
+               "    - key: ligament.length\n"
+               "      offsets: {start: -0.3, stop: 0.3, count: 13}\n");
+    r = cli_run("study", in(dir, "one_x.yaml"), "-o", in(dir, "one_x"), "-q",
+                NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    d = svg_read(in(dir, "one_x/curves.svg"));
+    assert_true(d.ok);
+    assert_int_equal(svg_count(&d, "rect", "cbar"), 3);
+    assert_non_null(svg_text(&d, "cbar-label", "ligament.length (cm)"));
+    assert_null(svg_text(&d, "cbar-label", "hinge.x"));
+    assert_non_null(
+        svg_text(&d, "note", "13 cases by colour of ligament.length, 1 of "
+                             "hinge.x each"));
+    /* no summary_angles, so no heat maps for the note to point to */
+    assert_null(svg_text(&d, "note", "heat maps"));
+    svg_free(&d);
     /* a small study keeps a legend entry per case, the nominal one first */
     r = cli_run("study", KO_SOURCE_DIR "/problems/thesis_hinge_ap.yaml", "-o",
                 in(dir, "ap"), "-q", NULL);

@@ -47,11 +47,20 @@ int ko_cli_usage_error(FILE *err, const char *cmd, const char *fmt, ...);
 int ko_cli_show_progress(FILE *err, int forced, int quiet);
 
 /* KO_EXIT_USAGE with a message when file `path` (given with option
- * `what`) is the problem file being read, which it would overwrite; else
- * KO_EXIT_OK.  NULL path: KO_EXIT_OK. */
+ * `what`) is the problem file being read, which it would overwrite, or an
+ * existing directory (which would fail only after the work); else
+ * KO_EXIT_OK.  NULL path or "-": KO_EXIT_OK. */
 int ko_cli_refuse_problem_output(FILE *err, const char *cmd,
                                  const char *problem, const char *what,
                                  const char *path);
+
+/* KO_EXIT_USAGE with a message when two output files of one command
+ * (options what_a and what_b) are the same file, which would leave only
+ * the one written last: the same name (after any leading "./") or, if
+ * both exist, the same inode.  Either path NULL or "-": KO_EXIT_OK. */
+int ko_cli_refuse_same_output(FILE *err, const char *cmd, const char *what_a,
+                              const char *a, const char *what_b,
+                              const char *b);
 
 /* A note on err (unless quiet) when threads (0 = the default) is more
  * than the processors this process may use: the extra threads only share
