@@ -115,15 +115,21 @@ int ko_mpi_init(int *argc, char ***argv, char *err, size_t errlen)
     }
     MPI_Comm_rank(MPI_COMM_WORLD, &job.rank);
     MPI_Comm_size(MPI_COMM_WORLD, &job.size);
-    /* mpirun says each process its rank: a different one from
+    /* the launcher says each process its rank: a different one from
      * MPI_Comm_rank means a stub answered (the sequential MUMPS under
-     * Ipopt exports one; CMakeLists.txt links Open MPI before it) */
-    const char *env = getenv("OMPI_COMM_WORLD_RANK");
+     * Ipopt exports one; CMakeLists.txt links Open MPI before it).
+     * mpirun sets OMPI_COMM_WORLD_RANK; srun's direct launch only the
+     * PMIx or PMI variable. */
+    static const char *const rank_vars[] = {"OMPI_COMM_WORLD_RANK",
+                                            "PMIX_RANK", "PMI_RANK"};
+    const char *env = NULL;
+    for (size_t i = 0; !env && i < sizeof rank_vars / sizeof rank_vars[0]; i++)
+        env = getenv(rank_vars[i]);
     if (env && atoi(env) != job.rank) {
         snprintf(err, errlen,
-                 "MPI_Comm_rank gives rank %d where mpirun started rank %s: "
-                 "the program was linked with another library's MPI stubs "
-                 "before Open MPI",
+                 "MPI_Comm_rank gives rank %d where the launcher started "
+                 "rank %s: the program was linked with another library's "
+                 "MPI stubs before Open MPI",
                  job.rank, env);
         return KO_ERR_INTERNAL;
     }

@@ -274,6 +274,44 @@ static void a_worker_error_is_one_message_from_rank_0(void **state)
     assert_int_not_equal(access(dir, F_OK), 0);
 }
 
+/* Another library's MPI stubs ahead of Open MPI (Debian's sequential
+ * MUMPS ships them in libmpiseq_seq, put first here with LD_PRELOAD):
+ * every rank must stop with the message, even when the launcher gives
+ * the rank only in PMIX_RANK (srun's direct launch has no
+ * OMPI_COMM_WORLD_RANK), and none may run the search on its own. */
+static void mpi_stubs_before_open_mpi_are_refused(void **state)
+{
+    (void)state;
+    static const char *const libs[] = {
+        "/usr/lib/x86_64-linux-gnu/libmpiseq_seq.so",
+        "/usr/lib/aarch64-linux-gnu/libmpiseq_seq.so"};
+    const char *lib = NULL;
+    for (size_t i = 0; i < 2 && !lib; i++)
+        if (access(libs[i], R_OK) == 0)
+            lib = libs[i];
+    if (!lib)
+        skip(); /* coinor-libipopt-dev pulls it in; not on this system */
+    char mr[1024], cmd[4096], errf[400], dir[300];
+    mpirun(mr, sizeof mr, 2);
+    /* mpirun's own rank variable removed: PMIX_RANK is left */
+    char *exe = strstr(mr, "'" KO_KNEEOPT_EXE "'");
+    assert_non_null(exe);
+    *exe = '\0';
+    snprintf(dir, sizeof dir, "%s/stubs", tmpdir);
+    snprintf(errf, sizeof errf, "%s.err", dir);
+    snprintf(cmd, sizeof cmd,
+             "%s env -u OMPI_COMM_WORLD_RANK LD_PRELOAD='%s' '%s' optimize "
+             "'%s' -o '%s' --budget 50 -j 1 -q",
+             mr, lib, KO_KNEEOPT_EXE, DESIGN, dir);
+    int rc = run(cmd, errf);
+    char *e = slurp_file(errf);
+    assert_non_null(e);
+    if (rc == 0 || !strstr(e, "MPI_Comm_rank gives rank 0 where the "
+                              "launcher started rank 1"))
+        fail_msg("exit %d; stderr:\n%s", rc, e);
+    free(e);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -281,6 +319,7 @@ int main(void)
         cmocka_unit_test(optimizer_on_two_and_three_ranks_equals_one_process),
         cmocka_unit_test(killed_rank_then_resume_recomputes_nothing_logged),
         cmocka_unit_test(a_worker_error_is_one_message_from_rank_0),
+        cmocka_unit_test(mpi_stubs_before_open_mpi_are_refused),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
