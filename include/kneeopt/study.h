@@ -74,6 +74,46 @@ size_t ko_study_bytes(const ko_problem *p);
 int ko_study_run(const ko_problem *p, int nthreads, ko_progress_fn progress,
                  void *ctx, ko_study_result **out);
 
+/*
+ * A study spread over other processes (the MPI build's ranks: docs/mpi.md).
+ * The cases are cut into tasks of consecutive cases, handed to whichever
+ * process is free by tasks() (the signature of ko_eval_backend.tasks in
+ * kneeopt/search.h): task k is in[k] (in_len[k] bytes), run there by
+ * ko_study_task and here by local(self, ...); its output comes back in
+ * out[k] (malloc'd, out_len[k] bytes, freed by the caller).  Every case is
+ * computed by one process alone and the summaries here afterwards, so the
+ * result equals ko_study_run's byte for byte.
+ */
+typedef struct ko_study_spread {
+    int (*tasks)(void *ctx, size_t n, const void *const *in,
+                 const size_t *in_len, void **out, size_t *out_len,
+                 int (*local)(void *self, const void *in, size_t in_len,
+                              void **out, size_t *out_len),
+                 void *self);
+    void *ctx;
+    int procs; /* processes taking tasks (sizes the tasks) */
+} ko_study_spread;
+
+/* ko_study_run with the cases spread by sp (NULL, or procs < 2:
+ * ko_study_run).  Spread, the progress function is called once, when
+ * every case is back (tasks() reports nothing in between). */
+int ko_study_run_spread(const ko_problem *p, int nthreads,
+                        const ko_study_spread *sp, ko_progress_fn progress,
+                        void *ctx, ko_study_result **out);
+
+/* What runs a task of a spread study: p's cases on nthreads threads
+ * (0: the OpenMP default). */
+typedef struct ko_study_worker {
+    const ko_problem *p;
+    int nthreads;
+} ko_study_worker;
+
+/* Runs one task message of ko_study_run_spread (self: a ko_study_worker)
+ * and gives its output (malloc'd).  KO_OK, KO_ERR_ARG for a message that
+ * does not fit the problem's study, KO_ERR_NOMEM. */
+int ko_study_task(void *self, const void *in, size_t in_len, void **out,
+                  size_t *out_len);
+
 /* Frees a study result; NULL is a no-op. */
 void ko_study_result_destroy(ko_study_result *r);
 

@@ -117,50 +117,36 @@ size_t ko_study_bytes(const ko_problem *p)
     return n > SIZE_MAX / per ? SIZE_MAX : n * per;
 }
 
-int ko_study_run(const ko_problem *p, int nthreads, ko_progress_fn progress,
-                 void *ctx, ko_study_result **out)
+/* Case i's values and offsets (axis 0 varies slowest); 1 if it is the
+ * nominal case (every offset 0). */
+static int case_values(const ko_study_def *s, size_t i, ko_study_case *c)
 {
-    ko_study_result *r = NULL;
-    if (!p || !out || p->study.naxes < 1)
-        return KO_ERR_ARG;
-    const ko_study_def *s = &p->study;
-    *out = NULL;
-    /* Every frame is kept for the outputs: refuse before reserving what
-     * no machine has (100 cases x 900,001 frames asked for 26 GB). */
-    if (ko_study_bytes(p) > KO_STUDY_MAX_BYTES)
-        return KO_ERR_RANGE;
-
-    size_t n0 = s->axes[0].n, n1 = s->naxes > 1 ? s->axes[1].n : 1;
-    r = calloc(1, sizeof *r);
-    if (!r)
-        return KO_ERR_NOMEM;
-    r->ncases = n0 * n1;
-    r->nframes = p->nframes;
-    r->nominal = -1;
-    r->cases = calloc(r->ncases, sizeof *r->cases);
-    if (!r->cases)
-        goto nomem;
-    for (size_t i = 0; i < r->ncases; i++) {
-        ko_study_case *c = &r->cases[i];
-        size_t ia = i / n1, ib = i % n1;
-        c->values[0] = s->axes[0].values[ia];
-        c->offsets[0] = s->axes[0].offsets[ia];
-        if (s->naxes > 1) {
-            c->values[1] = s->axes[1].values[ib];
-            c->offsets[1] = s->axes[1].offsets[ib];
-        }
-        c->frames = malloc(p->nframes * sizeof *c->frames);
-        if (!c->frames)
-            goto nomem;
-        int nominal = 1;
-        for (int a = 0; a < s->naxes; a++)
-            nominal &=
-                fabs(c->offsets[a]) <= 1e-12 * (1.0 + fabs(c->values[a]));
-        if (nominal && r->nominal < 0)
-            r->nominal = (long)i;
+    size_t n1 = s->naxes > 1 ? s->axes[1].n : 1;
+    size_t ia = i / n1, ib = i % n1;
+    c->values[0] = s->axes[0].values[ia];
+    c->offsets[0] = s->axes[0].offsets[ia];
+    if (s->naxes > 1) {
+        c->values[1] = s->axes[1].values[ib];
+        c->offsets[1] = s->axes[1].offsets[ib];
     }
+    int nominal = 1;
+    for (int a = 0; a < s->naxes; a++)
+        nominal &= fabs(c->offsets[a]) <= 1e-12 * (1.0 + fabs(c->values[a]));
+    return nominal;
+}
 
-    /* One case per task; a params buffer per thread, allocated once. */
+static size_t study_ncases(const ko_study_def *s)
+{
+    return s->axes[0].n * (s->naxes > 1 ? s->axes[1].n : 1);
+}
+
+/* Runs cases[0..n) (cases first..first+n of the study) on nthreads
+ * threads, one case per OpenMP task; KO_ERR_NOMEM if a thread's buffer
+ * could not be had (those cases are marked). */
+static int run_cases(const ko_problem *p, ko_study_case *cases, size_t n,
+                     int nthreads, ko_progress_fn progress, void *ctx,
+                     size_t total)
+{
     size_t done = 0;
     int nomem = 0;
 #ifdef _OPENMP
@@ -180,28 +166,60 @@ int ko_study_run(const ko_problem *p, int nthreads, ko_progress_fn progress,
 #ifdef _OPENMP
 #pragma omp for schedule(dynamic, 1)
 #endif
-        for (long i = 0; i < (long)r->ncases; i++) {
+        for (long i = 0; i < (long)n; i++) {
             if (!params) {
-                r->cases[i].status = KO_ERR_NOMEM;
+                cases[i].status = KO_ERR_NOMEM;
                 continue;
             }
-            run_case(p, &r->cases[i], params);
+            run_case(p, &cases[i], params);
             if (progress) {
 #ifdef _OPENMP
 #pragma omp critical(ko_study_progress)
 #endif
                 {
                     done++;
-                    progress(ctx, done, r->ncases);
+                    progress(ctx, done, total);
                 }
             }
         }
         free(params);
     }
-    if (nomem)
-        goto nomem;
+    return nomem ? KO_ERR_NOMEM : KO_OK;
+}
 
-    /* Summaries in case order, after the parallel part. */
+/* The result with every case's values and frame slots, not yet run. */
+static int study_alloc(const ko_problem *p, ko_study_result **out)
+{
+    const ko_study_def *s = &p->study;
+    ko_study_result *r = calloc(1, sizeof *r);
+    *out = NULL;
+    if (!r)
+        return KO_ERR_NOMEM;
+    r->ncases = study_ncases(s);
+    r->nframes = p->nframes;
+    r->nominal = -1;
+    r->cases = calloc(r->ncases, sizeof *r->cases);
+    if (!r->cases)
+        goto nomem;
+    for (size_t i = 0; i < r->ncases; i++) {
+        ko_study_case *c = &r->cases[i];
+        c->frames = malloc(p->nframes * sizeof *c->frames);
+        if (!c->frames)
+            goto nomem;
+        if (case_values(s, i, c) && r->nominal < 0)
+            r->nominal = (long)i;
+    }
+    *out = r;
+    return KO_OK;
+nomem:
+    ko_study_result_destroy(r);
+    return KO_ERR_NOMEM;
+}
+
+/* The summaries, in case order, once every case has run. */
+static void study_summarize(const ko_problem *p, ko_study_result *r)
+{
+    const ko_study_def *s = &p->study;
     for (size_t i = 0; i < r->ncases; i++)
         ko_summarize(p->cls, r->cases[i].frames, p->nframes,
                      &r->cases[i].summary);
@@ -222,12 +240,149 @@ int ko_study_run(const ko_problem *p, int nthreads, ko_progress_fn progress,
             r->cases[i].summary.fr_start_change_pct =
                 100.0 * (r->cases[i].summary.fr_start / f0 - 1.0);
     }
+}
+
+/* A spread study's messages: a task is the range of cases it runs; its
+ * output, per case, the case's outcome then its frames. */
+typedef struct task_msg {
+    uint64_t first, n;
+} task_msg;
+
+typedef struct case_msg {
+    int32_t status;
+    int32_t pad;
+    ko_sweep_stats stats;
+    char err[256];
+} case_msg;
+
+int ko_study_task(void *self, const void *in, size_t in_len, void **out,
+                  size_t *out_len)
+{
+    const ko_study_worker *w = self;
+    const ko_problem *p = w ? w->p : NULL;
+    task_msg t;
+    *out = NULL;
+    *out_len = 0;
+    if (!p || p->study.naxes < 1 || in_len != sizeof t)
+        return KO_ERR_ARG;
+    memcpy(&t, in, sizeof t);
+    size_t total = study_ncases(&p->study);
+    if (t.n == 0 || t.first >= total || t.n > total - t.first)
+        return KO_ERR_ARG;
+    const size_t per = sizeof(case_msg) + p->nframes * sizeof(ko_frame);
+    ko_study_case *cases = calloc((size_t)t.n, sizeof *cases);
+    char *buf = malloc((size_t)t.n * per);
+    int st = cases && buf ? KO_OK : KO_ERR_NOMEM;
+    for (size_t k = 0; k < t.n && st == KO_OK; k++) {
+        case_values(&p->study, (size_t)t.first + k, &cases[k]);
+        /* each case's frames are written in place, in the message */
+        cases[k].frames = (ko_frame *)(void *)(buf + k * per + sizeof(case_msg));
+    }
+    if (st == KO_OK)
+        st = run_cases(p, cases, (size_t)t.n, w->nthreads, NULL, NULL, 0);
+    if (st == KO_OK)
+        for (size_t k = 0; k < t.n; k++) {
+            case_msg m;
+            memset(&m, 0, sizeof m);
+            m.status = cases[k].status;
+            m.stats = cases[k].stats;
+            memcpy(m.err, cases[k].err, sizeof m.err);
+            memcpy(buf + k * per, &m, sizeof m);
+        }
+    free(cases);
+    if (st != KO_OK) {
+        free(buf);
+        return st;
+    }
+    *out = buf;
+    *out_len = (size_t)t.n * per;
+    return KO_OK;
+}
+
+int ko_study_run_spread(const ko_problem *p, int nthreads,
+                        const ko_study_spread *sp, ko_progress_fn progress,
+                        void *ctx, ko_study_result **out)
+{
+    ko_study_result *r = NULL;
+    if (!p || !out || p->study.naxes < 1)
+        return KO_ERR_ARG;
+    *out = NULL;
+    /* Every frame is kept for the outputs: refuse before reserving what
+     * no machine has (100 cases x 900,001 frames asked for 26 GB). */
+    if (ko_study_bytes(p) > KO_STUDY_MAX_BYTES)
+        return KO_ERR_RANGE;
+    int st = study_alloc(p, &r);
+    if (st != KO_OK)
+        return st;
+    if (!sp || !sp->tasks || sp->procs < 2) {
+        /* One case per task; a params buffer per thread, allocated once. */
+        st = run_cases(p, r->cases, r->ncases, nthreads, progress, ctx,
+                       r->ncases);
+    } else {
+        /* Tasks of consecutive cases, 4 a process: enough for the
+         * processes that drew cheap cases (a geometry refused at once)
+         * to take more. */
+        size_t parts = 4 * (size_t)sp->procs;
+        size_t chunk = (r->ncases + parts - 1) / parts;
+        size_t ntasks = (r->ncases + chunk - 1) / chunk;
+        task_msg *msg = calloc(ntasks, sizeof *msg);
+        const void **in = calloc(ntasks, sizeof *in);
+        size_t *in_len = calloc(ntasks, sizeof *in_len);
+        void **res = calloc(ntasks, sizeof *res);
+        size_t *res_len = calloc(ntasks, sizeof *res_len);
+        ko_study_worker self = {p, nthreads};
+        const size_t per = sizeof(case_msg) + p->nframes * sizeof(ko_frame);
+        st = msg && in && in_len && res && res_len ? KO_OK : KO_ERR_NOMEM;
+        for (size_t k = 0; k < ntasks && st == KO_OK; k++) {
+            msg[k].first = k * chunk;
+            msg[k].n = r->ncases - k * chunk < chunk ? r->ncases - k * chunk
+                                                     : chunk;
+            in[k] = &msg[k];
+            in_len[k] = sizeof msg[k];
+        }
+        if (st == KO_OK)
+            st = sp->tasks(sp->ctx, ntasks, (const void *const *)in, in_len,
+                           res, res_len, ko_study_task, &self);
+        for (size_t k = 0; k < ntasks && st == KO_OK; k++) {
+            if (!res[k] || res_len[k] != msg[k].n * per) {
+                st = KO_ERR_INTERNAL;
+                break;
+            }
+            for (size_t j = 0; j < msg[k].n; j++) {
+                const char *b = (const char *)res[k] + j * per;
+                ko_study_case *c = &r->cases[msg[k].first + j];
+                case_msg m;
+                memcpy(&m, b, sizeof m);
+                c->status = m.status;
+                c->stats = m.stats;
+                memcpy(c->err, m.err, sizeof c->err);
+                c->err[sizeof c->err - 1] = '\0';
+                memcpy(c->frames, b + sizeof m, p->nframes * sizeof(ko_frame));
+            }
+        }
+        if (progress && st == KO_OK)
+            progress(ctx, r->ncases, r->ncases);
+        for (size_t k = 0; res && k < ntasks; k++)
+            free(res[k]);
+        free(msg);
+        free(in);
+        free(in_len);
+        free(res);
+        free(res_len);
+    }
+    if (st != KO_OK) {
+        ko_study_result_destroy(r);
+        return st;
+    }
+    study_summarize(p, r);
     *out = r;
     return KO_OK;
+}
 
-nomem:
-    ko_study_result_destroy(r);
-    return KO_ERR_NOMEM;
+int ko_study_run(const ko_problem *p, int nthreads, ko_progress_fn progress,
+                 void *ctx, ko_study_result **out)
+{
+    return ko_study_run_spread(p, nthreads, NULL, progress, ctx, out);
 }
 
 void ko_study_result_destroy(ko_study_result *r)
