@@ -610,19 +610,23 @@ static void worker_prop_free(worker_prop *w)
 /* Runs one task message of in (bytes long) and sends its output. */
 static void serve_task(worker_prop *w, int *made, const ko_problem *p,
                        const ko_search_opts *so, ko_evaluator *ev,
-                       const char *in, int bytes)
+                       const char *in, int bytes, ko_mpi_task_fn run,
+                       void *run_self)
 {
     task_hdr h;
     memcpy(&h, in, sizeof h);
     void *out = NULL;
     size_t out_len = 0;
-    if (!*made) {
+    if (run) {
+        h.status = run(run_self, in + sizeof h, (size_t)bytes - sizeof h,
+                       &out, &out_len);
+    } else if (!*made) {
         h.status = worker_prop_make(w, p, so, ev);
         *made = h.status == KO_OK ? 1 : -1;
     } else if (*made < 0) {
         h.status = KO_ERR_ARG;
     }
-    if (*made > 0)
+    if (!run && *made > 0)
         h.status = w->pc->run_task(w->self, in + sizeof h,
                                    (size_t)bytes - sizeof h, &out, &out_len);
     if (h.status != KO_OK)
@@ -639,14 +643,17 @@ static void serve_task(worker_prop *w, int *made, const ko_problem *p,
     free(b);
 }
 
-int ko_mpi_serve(const ko_problem *p, int threads, const ko_search_opts *so)
+/* Serves rank 0: chunks with an evaluator over p and tasks with so's
+ * proposer, or (run given) tasks only, each run by run(run_self, ...). */
+static int serve(const ko_problem *p, int threads, const ko_search_opts *so,
+                 ko_mpi_task_fn run, void *run_self)
 {
     worker_prop wp;
     memset(&wp, 0, sizeof wp);
     int made = 0;
     ko_evaluator *ev = NULL;
-    const int nv = p->design->nvars;
-    if (ko_evaluator_create(p, threads, &ev) != KO_OK)
+    const int nv = run ? 0 : p->design->nvars;
+    if (!run && ko_evaluator_create(p, threads, &ev) != KO_OK)
         MPI_Abort(MPI_COMM_WORLD, 1);
     long die = kill_after(), chunks = 0;
     char *in = NULL, *out[2] = {NULL, NULL};
@@ -676,12 +683,12 @@ int ko_mpi_serve(const ko_problem *p, int threads, const ko_search_opts *so)
             if (die >= 0 && chunks == die)
                 raise(SIGKILL);
             chunks++;
-            serve_task(&wp, &made, p, so, ev, in, bytes);
+            serve_task(&wp, &made, p, so, ev, in, bytes, run, run_self);
             continue;
         }
         chunk_hdr h;
         memcpy(&h, in, sizeof h);
-        if (ms.MPI_TAG != TAG_CHUNK ||
+        if (ms.MPI_TAG != TAG_CHUNK || !ev ||
             (size_t)bytes != sizeof h + (size_t)h.n * (size_t)nv * sizeof(double))
             MPI_Abort(MPI_COMM_WORLD, 1);
         if (die >= 0 && chunks == die)
@@ -718,6 +725,16 @@ int ko_mpi_serve(const ko_problem *p, int threads, const ko_search_opts *so)
     worker_prop_free(&wp);
     ko_evaluator_destroy(ev);
     return rc;
+}
+
+int ko_mpi_serve(const ko_problem *p, int threads, const ko_search_opts *so)
+{
+    return serve(p, threads, so, NULL, NULL);
+}
+
+int ko_mpi_serve_tasks(const ko_problem *p, ko_mpi_task_fn run, void *self)
+{
+    return serve(p, 0, NULL, run, self);
 }
 
 /* ------------------------------------------------------------ the end */

@@ -63,6 +63,17 @@ const ko_eval_backend *ko_mpi_backend(void);
  * exit status. */
 int ko_mpi_serve(const ko_problem *p, int threads, const ko_search_opts *so);
 
+/* A task's runner on a worker (the signature of ko_eval_backend.tasks's
+ * local). */
+typedef int (*ko_mpi_task_fn)(void *self, const void *in, size_t in_len,
+                              void **out, size_t *out_len);
+
+/* A worker, after a successful meeting, for work that is tasks alone (a
+ * study's cases, sent through ko_mpi_backend()->tasks): runs each task
+ * rank 0 sends with run(self, ...) until rank 0 releases it.  Returns
+ * rank 0's exit status. */
+int ko_mpi_serve_tasks(const ko_problem *p, ko_mpi_task_fn run, void *self);
+
 /* Designs of batches evaluated by rank r so far (rank 0 only). */
 uint64_t ko_mpi_evaluated(int r);
 /* Proposer tasks (an optimizer's subproblems) rank r ran so far. */
