@@ -371,7 +371,12 @@ static const char usage_study[] =
     "  --progress         show progress on standard error even when it is\n"
     "                     not a terminal\n"
     "  -q, --quiet        no progress and no summary on standard error\n"
-    "  -h, --help         this help\n";
+    "  -h, --help         this help\n"
+    "\n"
+    "On a cluster (the MPI build, ./setup.sh --mpi; docs/mpi.md):\n"
+    "  mpirun -n N build-mpi/kneeopt study ... hands the cases out over N\n"
+    "  ranks of --threads threads each; rank 0 alone writes DIR, the same\n"
+    "  bytes as one process's (progress is then one line at the end).\n";
 
 const char *ko_args_next(ko_args *a, const char *with_value)
 {

@@ -171,6 +171,21 @@ int ko_cli_distribute(FILE *err, struct ko_problem *p,
                       const struct ko_search_opts *so,
                       const struct ko_eval_backend **backend, int *served);
 
+struct ko_study_spread;
+/*
+ * The same for `study`: in a job of one process it leaves sp spreading
+ * nothing (procs 1).  On rank 0 it meets the workers and sets sp to hand
+ * the cases out over the ranks, or prints the first failure of any rank
+ * and returns its exit status.  On a worker it meets, then runs the
+ * cases rank 0 sends (with `threads` threads) until it is done: returns
+ * rank 0's exit status with *served = 1.
+ */
+int ko_cli_distribute_study(FILE *err, struct ko_problem *p, int threads,
+                            struct ko_study_spread *sp, int *served);
+/* After a distributed study on rank 0 (unless quiet): the tasks of cases
+ * each rank ran. */
+void ko_cli_distribute_study_note(FILE *err, int quiet);
+
 /* After a distributed command on rank 0 (unless quiet): the designs each
  * rank evaluated. */
 void ko_cli_distribute_note(FILE *err, int quiet);

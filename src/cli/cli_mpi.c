@@ -5,6 +5,7 @@
 #include "kneeopt/problem.h"
 #include "kneeopt/search.h"
 #include "kneeopt/status.h"
+#include "kneeopt/study.h"
 
 #ifdef KNEEOPT_WITH_MPI
 #include "search/mpi_batch.h"
@@ -49,6 +50,57 @@ int ko_cli_distribute(FILE *err, ko_problem *p, const ko_search_opts *so,
     (void)so;
 #endif
     return KO_EXIT_OK;
+}
+
+int ko_cli_distribute_study(FILE *err, ko_problem *p, int threads,
+                            ko_study_spread *sp, int *served)
+{
+    sp->tasks = NULL;
+    sp->ctx = NULL;
+    sp->procs = 1;
+    *served = 0;
+#ifdef KNEEOPT_WITH_MPI
+    if (ko_mpi_size() < 2)
+        return KO_EXIT_OK;
+    char why[1200] = "";
+    int met = ko_mpi_meet(KO_OK, "", p, threads, why, sizeof why);
+    if (ko_mpi_rank() > 0) {
+        *served = 1;
+        if (met != KO_OK)
+            return KO_EXIT_USAGE; /* ko_mpi_finish gives rank 0's status */
+        ko_study_worker w = {p, threads};
+        return ko_mpi_serve_tasks(p, ko_study_task, &w);
+    }
+    if (met != KO_OK) {
+        fprintf(err, "kneeopt: error: %s\n", why);
+        return KO_EXIT_USAGE;
+    }
+    const ko_eval_backend *b = ko_mpi_backend();
+    sp->tasks = b->tasks;
+    sp->ctx = b->ctx;
+    sp->procs = ko_mpi_size();
+#else
+    (void)err;
+    (void)p;
+    (void)threads;
+#endif
+    return KO_EXIT_OK;
+}
+
+void ko_cli_distribute_study_note(FILE *err, int quiet)
+{
+#ifdef KNEEOPT_WITH_MPI
+    if (quiet || ko_mpi_size() < 2 || ko_mpi_rank() != 0)
+        return;
+    fprintf(err, "kneeopt: mpi: %d ranks; tasks of cases run by each:",
+            ko_mpi_size());
+    for (int r = 0; r < ko_mpi_size(); r++)
+        fprintf(err, " %llu", (unsigned long long)ko_mpi_tasks(r));
+    fprintf(err, "\n");
+#else
+    (void)err;
+    (void)quiet;
+#endif
 }
 
 void ko_cli_distribute_note(FILE *err, int quiet)

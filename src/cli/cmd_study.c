@@ -110,6 +110,15 @@ int ko_cmd_study(int argc, char *const *argv, FILE *out, FILE *err)
         rc = KO_EXIT_USAGE;
         goto done;
     }
+    /* an MPI job: rank 0 goes on with the cases handed out over the
+     * ranks, a worker runs the cases it is given until the study is done
+     * (and writes nothing) */
+    ko_study_spread spread;
+    int served = 0;
+    rc = ko_cli_distribute_study(err, p, threads, &spread, &served);
+    if (served || rc != KO_EXIT_OK)
+        goto done;
+    rc = KO_EXIT_FAILURE;
     /* Fail on an unwritable directory before the work, not after. */
     st = ko_mkdir_p(dir, msg, sizeof msg);
     if (st != KO_OK) {
@@ -126,7 +135,9 @@ int ko_cmd_study(int argc, char *const *argv, FILE *out, FILE *err)
     }
     progress pr = {err, ko_now(), isatty(fileno(err)), 0.0};
     int show = ko_cli_show_progress(err, force_progress, quiet);
-    st = ko_study_run(p, threads, show ? on_progress : NULL, &pr, &r);
+    st = ko_study_run_spread(p, threads, &spread, show ? on_progress : NULL,
+                             &pr, &r);
+    ko_cli_distribute_study_note(err, quiet);
     if (st != KO_OK) {
         fprintf(err, "kneeopt: error: study failed: %s\n", ko_status_str(st));
         goto done;

@@ -12,7 +12,8 @@
 /* Commands whose work the ranks share; any other runs on rank 0 alone. */
 static int distributed(int argc, char **argv)
 {
-    return argc > 1 && !strcmp(argv[1], "optimize");
+    return argc > 1 &&
+           (!strcmp(argv[1], "optimize") || !strcmp(argv[1], "study"));
 }
 
 int main(int argc, char **argv)

@@ -1,6 +1,7 @@
 /*
  * test_mpi.c - the MPI build (issue 13): `mpirun -n N kneeopt optimize`
- * against one process, and a job that loses a rank, then resumed.
+ * and `study` against one process, and a job that loses a rank, then
+ * resumed.
  *
  * Built and registered only with -DKNEEOPT_WITH_MPI=ON.  Every run goes
  * through the real mpirun (Open MPI) with the settings of docs/mpi.md for
@@ -17,6 +18,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+#include <dirent.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/wait.h>
@@ -25,6 +27,8 @@
 #include "support/cli_run.h"
 
 #define DESIGN KO_SOURCE_DIR "/problems/hinge_design.yaml"
+/* a study of 11 x 10 cases (tubercle x ligament length) */
+#define STUDY KO_SOURCE_DIR "/problems/thesis_os.yaml"
 
 static char tmpdir[256];
 
@@ -274,6 +278,161 @@ static void a_worker_error_is_one_message_from_rank_0(void **state)
     assert_int_not_equal(access(dir, F_OK), 0);
 }
 
+/* The names of dir's files (not the dot files: the directory's lock, run
+ * by run), sorted, one a line (malloc'd). */
+static char *listing(const char *dir)
+{
+    struct dirent **e = NULL;
+    int n = scandir(dir, &e, NULL, alphasort);
+    if (n < 0)
+        fail_msg("cannot list %s", dir);
+    size_t cap = 1, len = 0;
+    for (int i = 0; i < n; i++)
+        cap += strlen(e[i]->d_name) + 1;
+    char *s = malloc(cap);
+    assert_non_null(s);
+    s[0] = '\0';
+    for (int i = 0; i < n; i++) {
+        if (e[i]->d_name[0] != '.')
+            len += (size_t)sprintf(s + len, "%s\n", e[i]->d_name);
+        free(e[i]);
+    }
+    free(e);
+    return s;
+}
+
+/* Fails unless study directories a and b hold the same files, byte for
+ * byte; returns how many were compared. */
+static int assert_same_study(const char *a, const char *b)
+{
+    char *la = listing(a), *lb = listing(b);
+    if (strcmp(la, lb))
+        fail_msg("%s and %s hold other files:\n%s---\n%s", a, b, la, lb);
+    int files = 0;
+    for (char *name = la, *nl; (nl = strchr(name, '\n')); name = nl + 1) {
+        *nl = '\0';
+        char pa[700], pb[700];
+        snprintf(pa, sizeof pa, "%s/%s", a, name);
+        snprintf(pb, sizeof pb, "%s/%s", b, name);
+        char *x = slurp_file(pa), *y = slurp_file(pb);
+        if (!x || !y)
+            fail_msg("cannot read %s or %s", pa, pb);
+        /* a header alone would compare equal and prove nothing */
+        assert_true(strlen(x) > 100);
+        if (strcmp(x, y))
+            fail_msg("%s differs between %s and %s", name, a, b);
+        free(x);
+        free(y);
+        files++;
+    }
+    free(la);
+    free(lb);
+    return files;
+}
+
+/* `study STUDY -o tmpdir/name args` on n ranks (n 0: one process, no
+ * mpirun); its standard error (malloc'd). */
+static char *study(int n, const char *name, const char *args, int want_rc,
+                   char *dir, size_t len)
+{
+    char cmd[2048], mr[1024], errf[600];
+    if (n > 0)
+        mpirun(mr, sizeof mr, n);
+    else
+        snprintf(mr, sizeof mr, "'%s'", KO_KNEEOPT_EXE);
+    snprintf(dir, len, "%s/%s", tmpdir, name);
+    snprintf(errf, sizeof errf, "%s.err", dir);
+    snprintf(cmd, sizeof cmd, "%s study '%s' -o '%s' %s", mr, STUDY, dir,
+             args);
+    int rc = run(cmd, errf);
+    char *err = slurp_file(errf);
+    if (rc != want_rc)
+        fail_msg("%s: exit %d, expected %d; stderr:\n%s", cmd, rc, want_rc,
+                 err ? err : "");
+    return err;
+}
+
+/* The tasks of cases each of n ranks ran, from the "kneeopt: mpi:" line;
+ * their sum. */
+static unsigned long long study_tasks(const char *err, int n,
+                                      unsigned long long *per)
+{
+    const char *s = strstr(err, "tasks of cases run by each:");
+    assert_non_null(s);
+    s += strlen("tasks of cases run by each:");
+    unsigned long long sum = 0;
+    for (int r = 0; r < n; r++) {
+        char *end;
+        per[r] = strtoull(s, &end, 10);
+        assert_true(end != s);
+        sum += per[r];
+        s = end;
+    }
+    return sum;
+}
+
+static void study_on_two_and_three_ranks_equals_one_process(void **state)
+{
+    (void)state;
+    char one[300], two[300], three[300];
+    /* 110 cases at 2 deg steps (46 frames each), to keep it short */
+    const char *args = "--set flexion.step=2";
+    char a1[200];
+    snprintf(a1, sizeof a1, "%s -j 1 -q", args);
+    char *e = study(0, "study1", a1, 0, one, sizeof one);
+    free(e);
+    snprintf(a1, sizeof a1, "%s -j 1", args);
+    e = study(2, "study2", a1, 0, two, sizeof two);
+    /* 110 case files, summary.csv, curves.svg and the two heat maps */
+    assert_int_equal(assert_same_study(one, two), 114);
+    /* 110 cases in tasks of 14 (4 a rank): 8 tasks, the worker ran some */
+    unsigned long long per[3];
+    assert_int_equal(study_tasks(e, 2, per), 8);
+    assert_true(per[1] > 0);
+    free(e);
+    /* three ranks of two threads: other tasks, the same bytes */
+    snprintf(a1, sizeof a1, "%s -j 2", args);
+    e = study(3, "study3", a1, 0, three, sizeof three);
+    assert_int_equal(assert_same_study(one, three), 114);
+    /* tasks of 10 cases: 11 */
+    assert_int_equal(study_tasks(e, 3, per), 11);
+    assert_true(per[1] + per[2] > 0);
+    free(e);
+}
+
+static void a_study_worker_error_is_one_message_from_rank_0(void **state)
+{
+    (void)state;
+    char bad[300], cmd[4096], mr1[1024], errf[400], dir[300];
+    snprintf(bad, sizeof bad, "%s/bad_study.yaml", tmpdir);
+    write_file(bad, "name: [unclosed\n");
+    snprintf(dir, sizeof dir, "%s/study_err", tmpdir);
+    snprintf(errf, sizeof errf, "%s.err", dir);
+    /* only rank 1 reads the bad file: rank 0 names the rank, once */
+    mpirun(mr1, sizeof mr1, 1);
+    snprintf(cmd, sizeof cmd,
+             "%s study '%s' -o '%s' : -n 1 '%s' study '%s' -o '%s'", mr1,
+             STUDY, dir, KO_KNEEOPT_EXE, bad, dir);
+    assert_int_equal(run(cmd, errf), 2);
+    char *e = slurp_file(errf);
+    assert_int_equal(errors_in(e), 1);
+    assert_non_null(strstr(e, "kneeopt: error: rank 1 ("));
+    assert_non_null(strstr(e, "bad_study.yaml"));
+    free(e);
+    /* another study on rank 1: not the same problem */
+    snprintf(cmd, sizeof cmd,
+             "%s study '%s' -o '%s' : -n 1 '%s' study '%s' -o '%s' --set "
+             "flexion.step=2",
+             mr1, STUDY, dir, KO_KNEEOPT_EXE, STUDY, dir);
+    assert_int_equal(run(cmd, errf), 2);
+    e = slurp_file(errf);
+    assert_int_equal(errors_in(e), 1);
+    assert_non_null(strstr(e, "is not rank 0's"));
+    free(e);
+    /* no directory was made by any rank */
+    assert_int_not_equal(access(dir, F_OK), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -281,6 +440,8 @@ int main(void)
         cmocka_unit_test(optimizer_on_two_and_three_ranks_equals_one_process),
         cmocka_unit_test(killed_rank_then_resume_recomputes_nothing_logged),
         cmocka_unit_test(a_worker_error_is_one_message_from_rank_0),
+        cmocka_unit_test(study_on_two_and_three_ranks_equals_one_process),
+        cmocka_unit_test(a_study_worker_error_is_one_message_from_rank_0),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
