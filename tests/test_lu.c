@@ -209,12 +209,111 @@ static void skipping_zero_multipliers_changes_nothing(void **state)
     assert_true(skipped_some > 50000);
 }
 
+/* The pattern of lu7_factor, written out here from the hinged model's
+ * equations (rows f0..f6, columns Fr Fpl tp tf tx ty alpha) rather than
+ * taken from lu7_zero, so that a position missing from (or wrong in) the
+ * code's list fails below. */
+static const char *const hinged_pattern[7] = {
+    "XXX.XXX", "XXX.XXX", "XXX.XXX", "..XXX.X", "..XX.XX", "..XX..X",
+    "....XXX"};
+
+static void fill_pattern(double *A, uint64_t *seed, int small_ints)
+{
+    for (int i = 0; i < 7; i++)
+        for (int j = 0; j < 7; j++) {
+            double v = small_ints ? floor(5.0 * urand(seed)) - 2.0
+                                  : (urand(seed) - 0.5) *
+                                        pow(10.0, 4.0 * urand(seed) - 2.0);
+            A[i * 7 + j] = hinged_pattern[i][j] == 'X' ? v : 0.0;
+        }
+}
+
+static void code_pattern_is_the_models(void **state)
+{
+    (void)state;
+    int zeros = 0;
+    for (int i = 0; i < 7; i++)
+        for (int j = 0; j < 7; j++) {
+            int listed = 0;
+            for (int z = 0; z < LU7_ZEROS; z++)
+                listed |= lu7_zero[z] == i * 7 + j;
+            assert_int_equal(listed, hinged_pattern[i][j] == '.');
+            zeros += hinged_pattern[i][j] == '.';
+        }
+    assert_int_equal(zeros, LU7_ZEROS);
+}
+
+/* A matrix of the pattern but for one unexpected nonzero, at each of the
+ * 17 positions in turn, of any size (1e-300 up): the check must send it
+ * to the dense path (*sparse stays 0), with the dense factors.  A signed
+ * zero in the pattern's places is a zero. */
+static void one_unexpected_nonzero_takes_the_dense_path(void **state)
+{
+    (void)state;
+    uint64_t seed = 0x123456789ABCDEFull;
+    tally t = {0};
+    for (int k = 0; k < 20000; k++) {
+        double A[49], b[7];
+        fill_pattern(A, &seed, 0);
+        A[5 * 7 + 2] *= 1e3; /* the usual pivots, so that the */
+        A[4 * 7 + 3] *= 1e3; /* structured path would run to its end */
+        for (int i = 0; i < 7; i++)
+            b[i] = urand(&seed) - 0.5;
+        const int z = lu7_zero[k % LU7_ZEROS];
+        const double v[4] = {1e-300, -1e-3, 1.0, 1e6};
+        A[z] = v[(k / LU7_ZEROS) % 4];
+        long before = t.fallback + t.singular;
+        same_as_dense(A, b, &t);
+        assert_int_equal(t.fallback + t.singular, before + 1);
+    }
+    assert_true(t.fallback > 15000);
+    /* -0.0 in every structural place: the structured path, same result */
+    tally u = {0};
+    for (int k = 0; k < 2000; k++) {
+        double A[49], b[7];
+        fill_pattern(A, &seed, 0);
+        A[5 * 7 + 2] *= 1e3;
+        A[4 * 7 + 3] *= 1e3;
+        for (int z = 0; z < LU7_ZEROS; z++)
+            A[lu7_zero[z]] = -0.0;
+        for (int i = 0; i < 7; i++)
+            b[i] = urand(&seed) - 0.5;
+        same_as_dense(A, b, &u);
+    }
+    assert_true(u.sparse > 1500);
+}
+
+/* Small integer entries: ties between candidate pivots (the first row
+ * wins in both), exact cancellations and exactly singular matrices
+ * (a pivot of exactly zero) at every step. */
+static void ties_and_exact_singular_pivots(void **state)
+{
+    (void)state;
+    uint64_t seed = 0xFEDCBA9876543210ull;
+    tally t = {0};
+    for (int k = 0; k < 100000; k++) {
+        double A[49], b[7];
+        fill_pattern(A, &seed, 1);
+        for (int i = 0; i < 7; i++)
+            b[i] = floor(5.0 * urand(&seed)) - 2.0;
+        same_as_dense(A, b, &t);
+    }
+    print_message("integers: %ld structured, %ld dense, %ld singular\n",
+                  t.sparse, t.fallback, t.singular);
+    assert_true(t.sparse > 1000);
+    assert_true(t.fallback > 1000);
+    assert_true(t.singular > 1000);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(structured_lu_equals_dense_on_hinged_jacobians),
         cmocka_unit_test(structured_lu_equals_dense_on_random_matrices),
         cmocka_unit_test(skipping_zero_multipliers_changes_nothing),
+        cmocka_unit_test(code_pattern_is_the_models),
+        cmocka_unit_test(one_unexpected_nonzero_takes_the_dense_path),
+        cmocka_unit_test(ties_and_exact_singular_pivots),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

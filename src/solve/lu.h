@@ -91,7 +91,9 @@ KO_INLINE int lu_factor(int n, double *A, int *piv, double *dinv, double amax)
  *     f5 (tangency)            . . X X . . X
  *     f6 (ligament length)     . . . . X X X
  *
- * lu7_factor checks the pattern (any 7x7 matrix may come in) and then
+ * lu7_factor checks the pattern (any finite 7x7 matrix may come in: the
+ * claims below are for finite entries, and the Newton solver checks its
+ * Jacobians before factoring them) and then
  * eliminates with partial pivoting as lu_factor does, skipping the
  * products with an entry known to be zero, for the pivot order of 99 % of
  * the factorisations of a design search (one of the first three rows,
