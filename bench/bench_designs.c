@@ -110,7 +110,7 @@ int main(int argc, char **argv)
     char ipd_s[32], cpd_s[32];
     json_num_or_null(ipd_s, sizeof ipd_s, have_pc,
                      (double)pc.val[0] / (double)batch);
-    json_num_or_null(cpd_s, sizeof cpd_s, have_pc && pc.fd[1] >= 0,
+    json_num_or_null(cpd_s, sizeof cpd_s, perf_cycles_ok(&pc, have_pc),
                      (double)pc.val[1] / (double)batch);
     int same = 1;
     size_t feasible = 0;
@@ -140,7 +140,7 @@ int main(int argc, char **argv)
                KO_VERSION_STRING, p->path, p->nframes, batch, rounds,
                (double)feasible / (double)batch, d1, d2, d2 / d1, 1e6 / d1,
                same ? "true" : "false", d1, 0.5 * d2, ipd_s, cpd_s,
-               have_pc ? "perf_event_open, user space" : pc.why);
+               perf_source(&pc, have_pc));
     } else {
         printf("kneeopt %s batch-evaluator benchmark: %s\n", KO_VERSION_STRING,
                p->path);

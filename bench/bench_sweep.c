@@ -335,7 +335,7 @@ int main(int argc, char **argv)
     const double cpf = (double)pc.val[1] / ((double)counted * (double)nf);
     char ipf_s[32], cpf_s[32];
     json_num_or_null(ipf_s, sizeof ipf_s, have_pc, ipf);
-    json_num_or_null(cpf_s, sizeof cpf_s, have_pc && pc.fd[1] >= 0, cpf);
+    json_num_or_null(cpf_s, sizeof cpf_s, perf_cycles_ok(&pc, have_pc), cpf);
     /* The arithmetic floor of a hinged frame (issue 12's count: about 960
      * flops, 25 divisions or square roots and 3-4 sincos; 0.17 us on the
      * serial Newton chain, 0.21 us by throughput, at about 3.5 GHz): an
@@ -412,7 +412,7 @@ int main(int argc, char **argv)
                rl.max_resid, rl.nconv, us_l / us_n, us_p,
                (double)rp.nfev / (double)nf, (double)rp.njev / (double)nf,
                us_p / us_n, dfr, ipf_s, cpf_s,
-               have_pc ? "perf_event_open, user space" : pc.why, floor_s,
+               perf_source(&pc, have_pc), floor_s,
                to_floor_s);
     } else {
         printf("kneeopt %s inner-solver benchmark, %s, 1 thread\n",

@@ -103,6 +103,23 @@ static void perf_close(perfcount *pc)
             close(pc->fd[i]);
 }
 
+/* Whether the cycles of the last stretch were counted (a virtual machine
+ * may open the counter and count nothing). */
+static int perf_cycles_ok(const perfcount *pc, int have_pc)
+{
+    return have_pc && pc->fd[1] >= 0 && pc->val[1] > 0;
+}
+
+/* Where the counts come from, or why there are none. */
+static const char *perf_source(const perfcount *pc, int have_pc)
+{
+    if (!have_pc)
+        return pc->why;
+    return perf_cycles_ok(pc, have_pc)
+               ? "perf_event_open, user space"
+               : "perf_event_open, user space; cycles not exposed";
+}
+
 /* A JSON number, or null. */
 static void json_num_or_null(char *buf, size_t n, int ok, double v)
 {
