@@ -212,8 +212,19 @@ int main(int argc, char **argv)
             json = 1;
         else if (!strcmp(argv[i], "--rounds") && i + 1 < argc)
             rounds = atoi(argv[++i]);
-        else if (!strcmp(argv[i], "--sweeps") && i + 1 < argc)
-            sweeps = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--sweeps")) {
+            /* a count, not atoi's guess: "x", -3 or 1e11 would have run
+             * the timed bench or sweeps for days */
+            char *end = NULL;
+            long v = i + 1 < argc ? strtol(argv[++i], &end, 10) : 0;
+            if (!end || end == argv[i] || *end || v < 1 || v > 100000) {
+                fprintf(stderr,
+                        "kneeopt_bench: --sweeps takes a whole number from "
+                        "1 to 100000\n");
+                return 2;
+            }
+            sweeps = (int)v;
+        }
         else if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
             printf("usage: kneeopt_bench [PROBLEM] [--json] [--rounds N] "
                    "[--sweeps N]\n"
