@@ -6,8 +6,9 @@
 // Makes a small search, writes its report and an animation, and checks in
 // the browser that the front has as many points as pareto.csv has rows,
 // that clicking a point makes the curves that design's, that dragging the
-// animation's slider moves the drawn patella, and that no script error
-// occurs.  Saves screenshots in WORK_DIR (and in $KNEEOPT_SCREENSHOTS when
+// animation's slider moves the drawn patella, that a study's case selector
+// offers every case, and that no page has a script or console error.
+// Saves screenshots in WORK_DIR (and in $KNEEOPT_SCREENSHOTS when
 // set).  Exits 77 (CTest's SKIP_RETURN_CODE) when chromium or the npm
 // packages are absent: `./setup.sh --browser` installs them.
 import { execFileSync } from 'node:child_process';
@@ -54,6 +55,10 @@ execFileSync(exe, ['animate', path.join(src, 'problems/hinged_thesis.yaml'), '-o
 const natural = path.join(work, 'natural.html');
 execFileSync(exe, ['animate', path.join(src, 'problems/natural_yz.yaml'), '-o', natural,
   '--quiet'], { env, stdio: 'inherit' });
+const studyReport = path.join(work, 'study.html');
+const studyDir = path.join(src, 'results/thesis_hinge_ap');
+execFileSync(exe, ['report', studyDir, '-o', studyReport, '--quiet'], { env, stdio: 'inherit' });
+const studyCases = fs.readFileSync(path.join(studyDir, 'summary.csv'), 'utf8').trim().split('\n').length - 1;
 const rows = fs.readFileSync(path.join(run, 'pareto.csv'), 'utf8').trim().split('\n').length - 1;
 
 const shots = [work];
@@ -68,16 +73,23 @@ async function shot(target, name, opts = {}) {
 const browser = await chromium.launch({ executablePath: chromiumPath, headless: true,
   args: ['--no-sandbox', '--disable-gpu'] });
 try {
-  const page = await browser.newPage({ viewport: { width: 1440, height: 1000 } });
   const errors = [];
-  page.on('pageerror', (e) => errors.push(String(e)));
-  page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
   // an offline page: any request beyond the file itself is a defect
   const requests = [];
-  page.on('request', (r) => { if (!r.url().startsWith('file:')) requests.push(r.url()); });
+  // every page: script errors and console errors are failures
+  async function open(file, viewport) {
+    const p = await browser.newPage({ viewport });
+    p.on('pageerror', (e) => errors.push(`${path.basename(file)}: ${e}`));
+    p.on('console', (m) => {
+      if (m.type() === 'error') errors.push(`${path.basename(file)}: console: ${m.text()}`);
+    });
+    p.on('request', (r) => { if (!r.url().startsWith('file:')) requests.push(r.url()); });
+    await p.goto('file://' + file);
+    await p.waitForSelector('body[data-ready="1"]', { timeout: 20000 });
+    return p;
+  }
+  const page = await open(report, { width: 1440, height: 1000 });
 
-  await page.goto('file://' + report);
-  await page.waitForSelector('body[data-ready="1"]', { timeout: 20000 });
   const npts = await page.locator('circle.front-pt').count();
   check(rows > 1, `the small search has a front of ${rows} designs (more than 1, for the click)`);
   check(npts === rows, `the front shows ${npts} points, pareto.csv has ${rows} rows`);
@@ -139,11 +151,7 @@ try {
   await shot(page.locator('#anim'), 'report-animation.png');
   check(errors.length === 0, `no script errors in the report (${errors.join('; ')})`);
 
-  const page2 = await browser.newPage({ viewport: { width: 1200, height: 1100 } });
-  page2.on('pageerror', (e) => errors.push(String(e)));
-  page2.on('request', (r) => { if (!r.url().startsWith('file:')) requests.push(r.url()); });
-  await page2.goto('file://' + anim);
-  await page2.waitForSelector('body[data-ready="1"]', { timeout: 20000 });
+  const page2 = await open(anim, { width: 1200, height: 1100 });
   await dragCheck(page2, 'animate');
   // play runs the frames on
   const s0 = Number(await page2.locator('#anim-slider').inputValue());
@@ -153,13 +161,18 @@ try {
   const s1 = Number(await page2.locator('#anim-slider').inputValue());
   check(s1 !== s0, `play advances the frames (${s0} -> ${s1})`);
   await shot(page2, 'animate.png');
-  const page3 = await browser.newPage({ viewport: { width: 1200, height: 1100 } });
-  page3.on('pageerror', (e) => errors.push(String(e)));
-  page3.on('request', (r) => { if (!r.url().startsWith('file:')) requests.push(r.url()); });
-  await page3.goto('file://' + natural);
-  await page3.waitForSelector('body[data-ready="1"]', { timeout: 20000 });
+  const page3 = await open(natural, { width: 1200, height: 1100 });
   await dragCheck(page3, 'animate (natural knee)');
   await shot(page3, 'animate-natural.png');
+  // a study's report: the case selector changes the case shown
+  const page4 = await open(studyReport, { width: 1440, height: 1000 });
+  const caseSel = page4.locator('select').first();
+  const ncases = await caseSel.locator('option').count();
+  check(ncases === studyCases, `the study's selector offers ${ncases} cases, summary.csv has ${studyCases} rows`);
+  const text0 = await page4.locator('#app').textContent();
+  await caseSel.selectOption({ index: ncases - 1 });
+  check(await page4.locator('#app').textContent() !== text0, 'choosing another case changes the page');
+  await shot(page4, 'study.png', { fullPage: true });
   check(errors.length === 0, `no script errors (${errors.join('; ')})`);
   check(requests.length === 0, `nothing fetched (${requests.join(', ')})`);
 } finally {
