@@ -553,6 +553,39 @@ static void animate_draws_the_design_set(void **state)
     assert_int_equal(remove_tmpdir(tmp), 0);
 }
 
+/* animate splits --set as sweep and evaluate do (src/cli/point.c): a
+ * shape mode the problem does not have is named as such, a design value
+ * outside its range is noted, a bad number is refused. */
+static void animate_reads_set_as_sweep_does(void **state)
+{
+    (void)state;
+    char tmp[64], a[128];
+    make_tmpdir(tmp, sizeof tmp);
+    snprintf(a, sizeof a, "%s/a.html", tmp);
+    cli_result res = cli_run("animate", SRC "/problems/hinge_design.yaml",
+                             "--set", "shape.nosuch=0.01", "-o", a, NULL);
+    assert_int_equal(res.status, 2);
+    assert_non_null(strstr(res.err, "has no design variable shape.nosuch"));
+    cli_free(&res);
+    cli_result sw = cli_run("sweep", SRC "/problems/hinge_design.yaml",
+                            "--set", "shape.nosuch=0.01", NULL);
+    assert_int_equal(sw.status, 2);
+    cli_free(&sw);
+    res = cli_run("animate", SRC "/problems/hinge_design.yaml", "--set",
+                  "shape.trochlea=abc", "-o", a, NULL);
+    assert_int_equal(res.status, 2);
+    assert_non_null(strstr(res.err, "'abc' is not a finite number"));
+    cli_free(&res);
+    /* hinge.x range [2.95, 3.95] in hinge_design.yaml */
+    res = cli_run("animate", SRC "/problems/hinge_design.yaml", "--set",
+                  "flexion.step=10", "--set", "hinge.x=3.99", "-o", a, NULL);
+    assert_int_equal(res.status, 0);
+    assert_non_null(strstr(res.err, "hinge.x = 3.99 is outside its design "
+                                    "range"));
+    cli_free(&res);
+    assert_int_equal(remove_tmpdir(tmp), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -563,6 +596,7 @@ int main(void)
         cmocka_unit_test(report_of_a_large_front),
         cmocka_unit_test(report_of_a_shipped_study),
         cmocka_unit_test(animate_draws_the_design_set),
+        cmocka_unit_test(animate_reads_set_as_sweep_does),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,21 +1,16 @@
 /* cmd_animate.c - `kneeopt animate`: one design in motion, as HTML. */
 #include "cli/cli.h"
 #include "kneeopt/design.h"
+#include "kneeopt/hinged.h"
+#include "kneeopt/model.h"
+#include "kneeopt/natural.h"
 #include "kneeopt/problem.h"
+#include "kneeopt/solver.h"
 #include "kneeopt/status.h"
 #include "report/report.h"
 
-#include <math.h>
 #include <stdlib.h>
 #include <string.h>
-
-static int find_var(const ko_design_def *d, const char *key, size_t len)
-{
-    for (int i = 0; i < d->nvars; i++)
-        if (strlen(d->vars[i].key) == len && !strncmp(d->vars[i].key, key, len))
-            return i;
-    return -1;
-}
 
 int ko_cmd_animate(int argc, char *const *argv, FILE *out, FILE *err)
 {
@@ -39,78 +34,56 @@ int ko_cmd_animate(int argc, char *const *argv, FILE *out, FILE *err)
                                            c.output)) != KO_EXIT_OK)
         return rc;
 
-    /* As `evaluate`: a --set of a design variable goes to the design
-     * vector, the others override the file. */
-    ko_problem *p = NULL;
-    if ((rc = ko_cli_load(err, c.problem, NULL, 0, 0, &p)) != KO_EXIT_OK)
+    /* The design is the one sweep and evaluate see for the same --set
+     * values (point.c).  A problem with a `design:` section is animated
+     * as a design (its nominal one unless --set names its variables), so
+     * that the page shows its variables against their bounds. */
+    ko_cli_point pt;
+    if ((rc = ko_cli_point_load(err, &c, 0, &pt)) != KO_EXIT_OK)
         return rc;
-    double v[KO_MAX_DVARS];
-    int setv[KO_MAX_DVARS] = {0};
-    const char *plain[KO_CLI_MAX_SETS];
-    size_t nplain = 0;
+    ko_problem *p = pt.p;
+    pt.is_design = p->design != NULL;
+    ko_frame *frames = NULL;
+    ko_model *m = NULL;
+    ko_design_eval e;
     char msg[1024] = "";
-    for (size_t i = 0; i < c.nsets; i++) {
-        size_t kl = (size_t)(strchr(c.sets[i], '=') - c.sets[i]);
-        int j = p->design ? find_var(p->design, c.sets[i], kl) : -1;
-        if (j < 0) {
-            plain[nplain++] = c.sets[i];
-            continue;
-        }
-        char *end;
-        const char *val = c.sets[i] + kl + 1;
-        double x = strtod(val, &end);
-        if (end == val || *end || !isfinite(x)) {
-            fprintf(err, "kneeopt: error: --set %.*s: '%s' is not a finite "
-                    "number\n", (int)kl, c.sets[i], val);
-            ko_problem_destroy(p);
-            return KO_EXIT_USAGE;
-        }
-        if (p->design->vars[j].kind == KO_DVAR_SCALAR &&
-            ko_problem_check_scalar(p, p->design->vars[j].key, x, msg,
-                                    sizeof msg) != KO_OK) {
-            fprintf(err, "kneeopt: error: --set %s\n", msg);
-            ko_problem_destroy(p);
-            return KO_EXIT_USAGE;
-        }
-        v[j] = x;
-        setv[j] = 1;
+    rc = KO_EXIT_FAILURE;
+    if (!(frames = malloc(p->nframes * sizeof *frames))) {
+        fprintf(err, "kneeopt: error: out of memory\n");
+        goto done;
     }
-    if (nplain) {
-        ko_problem_destroy(p);
-        p = NULL;
-        if ((rc = ko_cli_load(err, c.problem, plain, nplain, 0, &p)) !=
-            KO_EXIT_OK)
-            return rc;
+    if (p->cls != ko_hinged_class() && p->cls != ko_natural_class()) {
+        fprintf(err, "kneeopt: error: %s: model %s: the animation draws the "
+                "hinged and natural models only\n", p->path, p->cls->name);
+        rc = KO_EXIT_USAGE;
+        goto done;
     }
-    if (p->design) {
-        double nom[KO_MAX_DVARS];
-        ko_design_nominal(p, nom);
-        for (int j = 0; j < p->design->nvars; j++)
-            if (!setv[j])
-                v[j] = nom[j];
-    }
-    /* the title names the problem and every --set */
-    char title[1024];
-    size_t tl = (size_t)snprintf(title, sizeof title, "kneeopt animate: %s",
-                                 p->name);
-    for (size_t i = 0; i < c.nsets && tl < sizeof title; i++)
-        tl += (size_t)snprintf(title + tl, sizeof title - tl, "%s%s",
-                               i ? ", " : " (", c.sets[i]);
-    if (c.nsets && tl < sizeof title - 1)
-        strcat(title, ")");
+    if ((rc = ko_cli_point_sweep(err, &pt, frames, NULL, &e)) != KO_EXIT_OK)
+        goto done;
+    /* a design whose geometry is invalid has no model: its page says so
+     * and draws no bodies */
+    if ((!pt.is_design || e.reason != KO_DREASON_GEOMETRY) &&
+        (rc = ko_cli_point_model(err, &pt, &m)) != KO_EXIT_OK)
+        goto done;
+    char title[sizeof pt.title + 32];
+    snprintf(title, sizeof title, "kneeopt animate: %s", pt.title);
     ko_report_info info;
-    int st = ko_report_animate(p, p->design ? v : NULL, title, c.output, &info,
-                               msg, sizeof msg);
+    int st = ko_report_animate(p, pt.is_design ? pt.v : NULL,
+                               pt.is_design ? &e : NULL, frames, m, title,
+                               c.output, &info, msg, sizeof msg);
     if (st != KO_OK) {
         fprintf(err, "kneeopt: error: %s\n", msg[0] ? msg : ko_status_str(st));
         rc = st == KO_ERR_IO || st == KO_ERR_NOMEM ? KO_EXIT_FAILURE
                                                    : KO_EXIT_USAGE;
-    } else {
-        if (!c.quiet)
-            fprintf(err, "kneeopt: wrote %s (%.0f kB)\n", c.output,
-                    info.bytes / 1024.0);
-        rc = KO_EXIT_OK;
+        goto done;
     }
-    ko_problem_destroy(p);
+    if (!c.quiet)
+        fprintf(err, "kneeopt: wrote %s (%.0f kB)\n", c.output,
+                info.bytes / 1024.0);
+    rc = KO_EXIT_OK;
+done:
+    ko_model_destroy(m);
+    free(frames);
+    ko_cli_point_free(&pt);
     return rc;
 }

@@ -1411,9 +1411,10 @@ done:
 
 /* ------------------------------------------------------------ animate */
 
-int ko_report_animate(ko_problem *p, const double *v, const char *title,
-                      const char *out, ko_report_info *info, char *err,
-                      size_t errlen)
+int ko_report_animate(ko_problem *p, const double *v,
+                      const ko_design_eval *e, const ko_frame *frames,
+                      const ko_model *m, const char *title, const char *out,
+                      ko_report_info *info, char *err, size_t errlen)
 {
     ko_report_info dummy;
     if (!info)
@@ -1424,17 +1425,11 @@ int ko_report_animate(ko_problem *p, const double *v, const char *title,
                  "and natural models only", p->path, p->cls->name);
         return KO_ERR_INPUT;
     }
-    ko_design_ws *ws = NULL;
+    const int design = p->design && v && e;
     ko_afile *af = NULL;
     int st;
-    if (p->design && v) {
-        if ((st = ko_design_prepare(p, NULL, err, errlen)) != KO_OK)
-            return KO_ERR_INPUT;
-        if ((st = ko_design_ws_create(p, &ws)) != KO_OK)
-            return st;
-    }
     if ((st = open_out(out, &af, err, errlen)) != KO_OK)
-        goto done;
+        return st;
     FILE *f = ko_afile_stream(af);
     page_begin(f, title);
     fputs("{\"kind\":\"animate\",\"title\":", f);
@@ -1447,23 +1442,19 @@ int ko_report_animate(ko_problem *p, const double *v, const char *title,
     emit_columns(f, p->cls);
     fputc(',', f);
     emit_theta(f, p, &full_detail);
-    if (p->design && v) {
+    if (design) {
         fputc(',', f);
         emit_design_def(f, p, NULL);
     }
     fputs(",\"nominal\":", f);
-    ko_design_eval e;
-    if ((st = design_run(f, p, ws, &full_detail, title, -1, v, &e, err,
-                         errlen)) != KO_OK)
-        goto done;
+    if ((st = emit_design(f, p, title, -1, design ? v : NULL,
+                          design ? e->obj : NULL, design ? e : NULL, frames,
+                          m, &full_detail)) != KO_OK) {
+        ko_afile_abort(af);
+        return st;
+    }
     fputs("}", f);
     page_end(f);
     info->designs = 1;
-    st = close_out(af, out, info, err, errlen);
-    af = NULL;
-done:
-    if (af)
-        ko_afile_abort(af);
-    ko_design_ws_destroy(ws);
-    return st;
+    return close_out(af, out, info, err, errlen);
 }
