@@ -586,6 +586,30 @@ static void animate_reads_set_as_sweep_does(void **state)
     assert_int_equal(remove_tmpdir(tmp), 0);
 }
 
+/* A `kneeopt simulate` directory has a summary.csv too, but it is no
+ * study: the refusal says what it is (not "not a study summary"). */
+static void report_names_a_simulate_directory(void **state)
+{
+    (void)state;
+    char tmp[64], dir[128], out[160];
+    make_tmpdir(tmp, sizeof tmp);
+    snprintf(dir, sizeof dir, "%s/sim", tmp);
+    snprintf(out, sizeof out, "%s/sim.html", tmp);
+    cli_result res = cli_run("simulate", SRC "/problems/hinged_simulator.yaml",
+                             "-o", dir, "--quiet", NULL);
+    assert_int_equal(res.status, 0);
+    cli_free(&res);
+    res = cli_run("report", dir, "-o", out, NULL);
+    assert_int_equal(res.status, 2);
+    assert_non_null(strstr(res.err, dir));
+    assert_non_null(strstr(res.err, "a `kneeopt simulate` output"));
+    assert_null(strstr(res.err, "not a study summary"));
+    cli_free(&res);
+    struct stat sb;
+    assert_int_not_equal(stat(out, &sb), 0); /* nothing written */
+    assert_int_equal(remove_tmpdir(tmp), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -597,6 +621,7 @@ int main(void)
         cmocka_unit_test(report_of_a_shipped_study),
         cmocka_unit_test(animate_draws_the_design_set),
         cmocka_unit_test(animate_reads_set_as_sweep_does),
+        cmocka_unit_test(report_names_a_simulate_directory),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

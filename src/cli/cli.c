@@ -84,6 +84,8 @@ static const char usage_report[] =
     "For a study (summary.csv, case_NNN.csv): a selector over the cases\n"
     "(with their varied values) and the four curves of the selected case\n"
     "over the other cases' in grey.\n"
+    "A `kneeopt simulate` directory (rmse.csv) is not reported yet: it is\n"
+    "refused, and its TRIAL.svg plots show each trial.\n"
     "\n"
     "Options:\n"
     "  -o, --output FILE  the HTML file (default DIR/report.html)\n"

@@ -44,6 +44,16 @@ int ko_cmd_report(int argc, char *const *argv, FILE *out, FILE *err)
                 dir);
         return KO_EXIT_USAGE;
     }
+    if (kind == KO_REPORT_SIMULATE) {
+        fprintf(err,
+                "kneeopt: error: %s: a `kneeopt simulate` output (it has "
+                "rmse.csv), which kneeopt report does not show yet; its "
+                "TRIAL.svg files plot each trial's predicted and measured "
+                "Fr, alpha and ma_pl, and rmse.csv and summary.csv hold the "
+                "RMSE\n",
+                dir);
+        return KO_EXIT_USAGE;
+    }
     if (problem && kind != KO_REPORT_SEARCH)
         return ko_cli_usage_error(err, "report",
                                   "--problem is for a search directory");

@@ -603,14 +603,18 @@ int ko_report_dir_kind(const char *dir)
         return KO_REPORT_NONE;
     char *a = path_join(dir, "run.json"), *b = path_join(dir, "pareto.csv");
     char *c = path_join(dir, "summary.csv");
+    char *r = path_join(dir, "rmse.csv"); /* kneeopt simulate's */
     int k = KO_REPORT_NONE;
     if (a && b && (is_regular(a) || is_regular(b)))
         k = KO_REPORT_SEARCH;
+    else if (r && is_regular(r))
+        k = KO_REPORT_SIMULATE;
     else if (c && is_regular(c))
         k = KO_REPORT_STUDY;
     free(a);
     free(b);
     free(c);
+    free(r);
     return k;
 }
 

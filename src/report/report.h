@@ -17,8 +17,15 @@
 #include "kneeopt/design.h"
 #include "kneeopt/problem.h"
 
-/* What a directory holds. */
-enum { KO_REPORT_NONE = 0, KO_REPORT_SEARCH = 1, KO_REPORT_STUDY = 2 };
+/* What a directory holds: a search (run.json or pareto.csv), a study
+ * (summary.csv), or a `kneeopt simulate` output (rmse.csv, beside a
+ * summary.csv of its own), which is not reported yet. */
+enum {
+    KO_REPORT_NONE = 0,
+    KO_REPORT_SEARCH = 1,
+    KO_REPORT_STUDY = 2,
+    KO_REPORT_SIMULATE = 3
+};
 int ko_report_dir_kind(const char *dir);
 
 /* Figures of a report written, for the command's summary. */
