@@ -14,10 +14,18 @@
 #include <stddef.h>
 #include <stdio.h>
 
+#include "kneeopt/design.h"
 #include "kneeopt/problem.h"
 
-/* What a directory holds. */
-enum { KO_REPORT_NONE = 0, KO_REPORT_SEARCH = 1, KO_REPORT_STUDY = 2 };
+/* What a directory holds: a search (run.json or pareto.csv), a study
+ * (summary.csv), or a `kneeopt simulate` output (rmse.csv, beside a
+ * summary.csv of its own), which is not reported yet. */
+enum {
+    KO_REPORT_NONE = 0,
+    KO_REPORT_SEARCH = 1,
+    KO_REPORT_STUDY = 2,
+    KO_REPORT_SIMULATE = 3
+};
 int ko_report_dir_kind(const char *dir);
 
 /* Figures of a report written, for the command's summary. */
@@ -45,12 +53,18 @@ int ko_report_study(const char *dir, const char *out, ko_report_info *info,
                     char *err, size_t errlen);
 
 /*
- * The animation of one design of problem p (a hinged or natural model):
- * v its design vector (p->design->nvars values) or NULL for the problem's
- * own parameters; title names it.  Returns KO_OK, KO_ERR_INPUT for a model
- * that cannot be drawn, KO_ERR_IO, KO_ERR_NOMEM.
+ * The animation of one design of problem p (a hinged or natural model),
+ * already swept: frames its p->nframes frames, m its model (NULL when the
+ * design makes none: drawn without the bodies).  v and e: the design
+ * vector (p->design->nvars values) and its evaluation, or both NULL for
+ * the problem's own parameters.  title names it.  The command splits
+ * --set and sweeps through the same helpers as sweep and evaluate
+ * (src/cli/point.c).  Returns KO_OK, KO_ERR_INPUT for a model that cannot
+ * be drawn, KO_ERR_IO, KO_ERR_NOMEM.
  */
-int ko_report_animate(ko_problem *p, const double *v, const char *title,
+int ko_report_animate(ko_problem *p, const double *v,
+                      const ko_design_eval *e, const struct ko_frame *frames,
+                      const struct ko_model *m, const char *title,
                       const char *out, ko_report_info *info, char *err,
                       size_t errlen);
 
