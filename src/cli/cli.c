@@ -10,6 +10,7 @@
 #include <omp.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -547,6 +548,18 @@ int ko_cli_refuse_same_output(FILE *err, const char *cmd, const char *what_a,
                               "%s %s and %s %s are the same file: one would "
                               "overwrite the other; name two files",
                               what_a, a, what_b, b);
+}
+
+int ko_cli_threads_value(FILE *err, const char *cmd, const char *opt,
+                         const char *value, int *threads)
+{
+    char *end;
+    long t = value ? strtol(value, &end, 10) : 0;
+    if (!value || *end || t < 1 || t > 4096)
+        return ko_cli_usage_error(err, cmd, "%s needs a thread count >= 1",
+                                  opt);
+    *threads = (int)t;
+    return KO_EXIT_OK;
 }
 
 void ko_cli_note_threads(FILE *err, int threads, int quiet)

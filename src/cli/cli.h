@@ -66,6 +66,10 @@ int ko_cli_refuse_same_output(FILE *err, const char *cmd, const char *what_a,
  * than the processors this process may use: the extra threads only share
  * them. */
 void ko_cli_note_threads(FILE *err, int threads, int quiet);
+/* -j/--threads N of command cmd: N a whole number 1..4096 into *threads
+ * and KO_EXIT_OK, else the usage error (naming option opt). */
+int ko_cli_threads_value(FILE *err, const char *cmd, const char *opt,
+                         const char *value, int *threads);
 
 /* The options every command shares: the PROBLEM argument, --set,
  * -o/--output, -q/--quiet and -h/--help. */

@@ -172,11 +172,10 @@ static int optimize(int argc, char *const *argv, FILE *out, FILE *err,
             so.budget = b;
             budget_given = 1;
         } else if (!strcmp(o, "j") || !strcmp(o, "threads")) {
-            long t = a.value ? strtol(a.value, &end, 10) : 0;
-            if (!a.value || *end || t < 1 || t > 4096)
-                return ko_cli_usage_error(
-                    err, "optimize", "%s needs a thread count >= 1", a.opt);
-            so.threads = (int)t;
+            int trc = ko_cli_threads_value(err, "optimize", a.opt, a.value,
+                                           &so.threads);
+            if (trc != KO_EXIT_OK)
+                return trc;
         } else if (!strcmp(o, "seed")) {
             errno = 0;
             unsigned long long sd = a.value ? strtoull(a.value, &end, 10) : 0;

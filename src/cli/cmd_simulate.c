@@ -168,12 +168,10 @@ int ko_cmd_simulate(int argc, char *const *argv, FILE *out, FILE *err)
         if (h > 0)
             continue;
         if (!strcmp(o, "j") || !strcmp(o, "threads")) {
-            char *end;
-            long t = a.value ? strtol(a.value, &end, 10) : 0;
-            if (!a.value || *end || t < 1 || t > 4096)
-                return ko_cli_usage_error(
-                    err, "simulate", "%s needs a thread count >= 1", a.opt);
-            threads = (int)t;
+            int trc =
+                ko_cli_threads_value(err, "simulate", a.opt, a.value, &threads);
+            if (trc != KO_EXIT_OK)
+                return trc;
         } else if (!strcmp(o, "no-plot") && !a.value) {
             plot = 0;
         } else {
