@@ -251,6 +251,14 @@ typedef struct drawing {
 } drawing;
 
 #define CP2(d, s) ((d)[0] = (s)[0], (d)[1] = (s)[1])
+/* The fields ko_hinged_pose and ko_natural_pose share, by name. */
+#define POSE_TO_DRAWING(d, ps)                                               \
+    ((d)->pa = (ps).patella_angle, CP2((d)->po, (ps).patella_origin),       \
+     (d)->fa = (ps).femur_angle, CP2((d)->fo, (ps).femur_origin),           \
+     CP2((d)->qo, (ps).quad[0]), CP2((d)->qi, (ps).quad[1]),                \
+     CP2((d)->lo, (ps).lig[0]), CP2((d)->li, (ps).lig[1]),                  \
+     CP2((d)->cp, (ps).contact), CP2((d)->Fq, (ps).Fq),                     \
+     CP2((d)->Fpl, (ps).Fpl), CP2((d)->Fr, (ps).Fr))
 
 static int drawing_of(const ko_model *m, const ko_frame *a, drawing *d)
 {
@@ -260,18 +268,7 @@ static int drawing_of(const ko_model *m, const ko_frame *a, drawing *d)
         ko_hinged_pose ps;
         if (ko_hinged_pose_of(m, a->theta, a->fq, a->x, &ps) != KO_OK)
             return -1;
-        d->pa = ps.patella_angle;
-        CP2(d->po, ps.patella_origin);
-        d->fa = ps.femur_angle;
-        CP2(d->fo, ps.femur_origin);
-        CP2(d->qo, ps.quad[0]);
-        CP2(d->qi, ps.quad[1]);
-        CP2(d->lo, ps.lig[0]);
-        CP2(d->li, ps.lig[1]);
-        CP2(d->cp, ps.contact);
-        CP2(d->Fq, ps.Fq);
-        CP2(d->Fpl, ps.Fpl);
-        CP2(d->Fr, ps.Fr);
+        POSE_TO_DRAWING(d, ps);
         CP2(d->tib[0], ps.lig[1]);
         CP2(d->tib[1], ps.femur_origin);
         return 0;
@@ -280,18 +277,7 @@ static int drawing_of(const ko_model *m, const ko_frame *a, drawing *d)
         ko_natural_pose ps;
         if (ko_natural_pose_of(m, a->theta, a->fq, a->x, &ps) != KO_OK)
             return -1;
-        d->pa = ps.patella_angle;
-        CP2(d->po, ps.patella_origin);
-        d->fa = ps.femur_angle;
-        CP2(d->fo, ps.femur_origin);
-        CP2(d->qo, ps.quad[0]);
-        CP2(d->qi, ps.quad[1]);
-        CP2(d->lo, ps.lig[0]);
-        CP2(d->li, ps.lig[1]);
-        CP2(d->cp, ps.contact);
-        CP2(d->Fq, ps.Fq);
-        CP2(d->Fpl, ps.Fpl);
-        CP2(d->Fr, ps.Fr);
+        POSE_TO_DRAWING(d, ps);
         CP2(d->tib[0], ps.plateau[0]);
         CP2(d->tib[1], ps.plateau[1]);
         return 0;
