@@ -360,6 +360,11 @@ static void report_refuses_what_is_not_a_run(void **state)
     res = cli_run("report", SRC "/no/such/dir", NULL);
     assert_int_equal(res.status, 2);
     cli_free(&res);
+    /* -o naming a directory: a usage error before any work, as sweep's */
+    res = cli_run("report", r.dir, "-o", r.tmp, NULL);
+    assert_int_equal(res.status, 2);
+    assert_non_null(strstr(res.err, "is a directory; name a file"));
+    cli_free(&res);
 
     /* a damaged pareto.csv: a NaN objective, a short row */
     snprintf(path, sizeof path, "%s/pareto.csv", r.dir);

@@ -35,6 +35,10 @@ int ko_cmd_report(int argc, char *const *argv, FILE *out, FILE *err)
     if (c.output && !strcmp(c.output, "-"))
         return ko_cli_usage_error(err, "report",
                                   "-o -: the report goes to a file");
+    int rc;
+    if ((rc = ko_cli_refuse_problem_output(err, "report", problem, "-o",
+                                           c.output)) != KO_EXIT_OK)
+        return rc;
     const char *dir = c.problem;
     int kind = ko_report_dir_kind(dir);
     if (kind == KO_REPORT_NONE) {
@@ -75,7 +79,6 @@ int ko_cmd_report(int argc, char *const *argv, FILE *out, FILE *err)
                  ? ko_report_search(dir, problem, output, &info, msg, sizeof msg)
                  : ko_report_study(dir, output, &info, msg, sizeof msg);
     double dt = ko_now() - t0;
-    int rc;
     if (st != KO_OK) {
         fprintf(err, "kneeopt: error: %s\n", msg[0] ? msg : ko_status_str(st));
         rc = st == KO_ERR_IO || st == KO_ERR_NOMEM ? KO_EXIT_FAILURE
