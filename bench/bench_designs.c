@@ -9,6 +9,17 @@
  * what an overnight search sees.  Rounds alternate between 1 and 2
  * threads; the median round of each is reported.  The two runs'
  * evaluations are compared bit for bit.
+ *
+ * No SIMD (lockstep) evaluator is built.  The bench measures what one
+ * would face, from one more (untimed) scalar pass over the batch: the
+ * iterations W lanes would spend in lockstep (designs grouped W at a
+ * time in index order; at each frame after the first a group costs W
+ * times its slowest lane's Newton iterations) against the iterations the
+ * scalar sweeps spend, and the share of designs that would have to leave
+ * the lockstep path for the scalar evaluator at least (a failed frame, a
+ * fold, a first frame not assembled from the warm start; backtracking,
+ * LM steps and pivot changes inside Newton are not visible from here, so
+ * the true share is larger).
  */
 #define _DEFAULT_SOURCE /* syscall(), for perf_event_open */
 #include <math.h>
@@ -30,6 +41,58 @@ static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
     return (x > y) - (x < y);
+}
+
+/* The lockstep estimate above, for lanes of width 2, 4 and 8: ratio[j]
+ * for width 2 << j, and *leave the share of designs that leave the
+ * lockstep path at least.  Returns 0, or 1 when out of memory. */
+enum { LOCK_WIDTHS = 3 };
+
+static int lockstep_estimate(const ko_problem *p, const double *v,
+                             size_t batch, double ratio[LOCK_WIDTHS],
+                             double *leave)
+{
+    const size_t nf = p->nframes;
+    const int nv = p->design->nvars;
+    ko_design_ws *ws = NULL;
+    int *its = malloc(batch * nf * sizeof *its);
+    if (!its || ko_design_ws_create(p, &ws) != KO_OK) {
+        free(its);
+        return 1;
+    }
+    size_t nleave = 0;
+    for (size_t i = 0; i < batch; i++) {
+        ko_design_eval e;
+        int st = ko_design_evaluate(p, v + i * (size_t)nv, ws, &e);
+        const ko_frame *fr = ko_design_ws_frames(ws);
+        int left = st != KO_OK || e.assembly != KO_ASSEMBLY_WARM;
+        for (size_t k = 0; k < nf; k++) {
+            int ok = st == KO_OK && fr[k].converged;
+            its[i * nf + k] = ok ? fr[k].iterations : 0;
+            left |= !ok || !isnan(fr[k].fold_theta);
+        }
+        nleave += (size_t)left;
+    }
+    for (int j = 0; j < LOCK_WIDTHS; j++) {
+        const size_t w = (size_t)2 << j;
+        double lock = 0.0, scalar = 0.0;
+        for (size_t g = 0; g < batch; g += w) {
+            for (size_t k = 1; k < nf; k++) {
+                int mx = 0;
+                for (size_t i = g; i < g + w && i < batch; i++) {
+                    int it = its[i * nf + k];
+                    scalar += it;
+                    mx = it > mx ? it : mx;
+                }
+                lock += (double)w * mx;
+            }
+        }
+        ratio[j] = scalar > 0.0 ? lock / scalar : (double)NAN;
+    }
+    *leave = (double)nleave / (double)batch;
+    ko_design_ws_destroy(ws);
+    free(its);
+    return 0;
 }
 
 int main(int argc, char **argv)
@@ -112,6 +175,9 @@ int main(int argc, char **argv)
                      (double)pc.val[0] / (double)batch);
     json_num_or_null(cpd_s, sizeof cpd_s, perf_cycles_ok(&pc, have_pc),
                      (double)pc.val[1] / (double)batch);
+       double lock_ratio[LOCK_WIDTHS], lock_leave;
+    if (lockstep_estimate(p, v, batch, lock_ratio, &lock_leave))
+        return 1;
     int same = 1;
     size_t feasible = 0;
     for (size_t i = 0; i < batch; i++) {
@@ -134,12 +200,17 @@ int main(int argc, char **argv)
                "\"designs_per_second_per_core_scalar_2_threads\": %.1f, "
                "\"designs_per_second_per_core_simd\": null, "
                "\"simd\": \"not built (the evaluator solves one design at "
-               "a time)\", "
+               "a time; see lockstep_*)\", "
+               "\"lockstep_iterations_ratio_2\": %.3f, "
+               "\"lockstep_iterations_ratio_4\": %.3f, "
+               "\"lockstep_iterations_ratio_8\": %.3f, "
+               "\"lockstep_leave_fraction_min\": %.4f, "
                "\"instructions_per_design\": %s, \"cycles_per_design\": %s, "
                "\"counters\": \"%s\"}\n",
                KO_VERSION_STRING, p->path, p->nframes, batch, rounds,
                (double)feasible / (double)batch, d1, d2, d2 / d1, 1e6 / d1,
-               same ? "true" : "false", d1, 0.5 * d2, ipd_s, cpd_s,
+               same ? "true" : "false", d1, 0.5 * d2, lock_ratio[0],
+               lock_ratio[1], lock_ratio[2], lock_leave, ipd_s, cpd_s,
                perf_source(&pc, have_pc));
     } else {
         printf("kneeopt %s batch-evaluator benchmark: %s\n", KO_VERSION_STRING,
@@ -155,6 +226,12 @@ int main(int argc, char **argv)
                same ? "yes" : "NO");
         printf("  per core: %.0f designs/s (scalar; no SIMD evaluator built)\n",
                d1);
+        printf("  lockstep estimate: lanes in index order would spend %.2fx "
+               "(2 lanes), %.2fx (4), %.2fx (8) the scalar Newton "
+               "iterations;\n  at least %.1f %% of the designs would leave "
+               "the lockstep path\n",
+               lock_ratio[0], lock_ratio[1], lock_ratio[2],
+               100.0 * lock_leave);
         if (have_pc)
             printf("  %s instructions, %s cycles a design (1 thread)\n",
                    ipd_s, cpd_s);
