@@ -358,6 +358,25 @@ static void study_writes_only_into_an_empty_or_its_own_directory(void **state)
     cli_free(&r);
     assert_int_equal(count_cases(dir), 0);
 
+    /* and a study's directory is not a search's, even with --force: the
+     * outputs would mix */
+    char sdir[300];
+    snprintf(sdir, sizeof sdir, "%s/a_study", tmpdir);
+    r = cli_run("study", STUDY, "-o", sdir, "-q", "--no-plot", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    for (int force = 0; force < 2; force++) {
+        r = cli_run("optimize", DESIGN, "-o", sdir, "--budget", "40", "-q",
+                    "--no-curves", force ? "--force" : NULL, NULL);
+        assert_int_equal(r.status, 2);
+        assert_non_null(strstr(r.err, "holds the output of a study"));
+        cli_free(&r);
+        assert_false(exists_in(sdir, "run.json"));
+        assert_false(exists_in(sdir, "pareto.csv"));
+        assert_false(exists_in(sdir, "evaluations.bin"));
+    }
+    assert_int_equal(count_cases(sdir), 7);
+
     /* its own: a second study with fewer cases leaves no stale case file
      * (a README beside it is kept) */
     snprintf(dir, sizeof dir, "%s/study", tmpdir);

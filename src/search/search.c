@@ -1166,6 +1166,24 @@ static int claim_dir(const ko_problem *p, const ko_search_opts *o, char *err,
             return KO_ERR_INPUT;
         }
     }
+    /* A study's or a simulation's directory is not a search's: their
+     * outputs would mix (and `kneeopt report` could not tell which run
+     * the directory holds).  --force replaces a search, never those. */
+    static const char *const foreign[][2] = {
+        {"rmse.csv", "a simulation (rmse.csv, summary.csv)"},
+        {"summary.csv", "a study (summary.csv, case_NNN.csv)"}};
+    for (size_t i = 0; i < sizeof foreign / sizeof foreign[0]; i++) {
+        struct stat sb;
+        snprintf(path, sizeof path, "%s/%s", o->dir, foreign[i][0]);
+        if (lstat(path, &sb) == 0) {
+            snprintf(err, errlen,
+                     "%s holds the output of %s, not of a search: a search "
+                     "writes into an empty directory or one of an earlier "
+                     "search; choose another directory",
+                     o->dir, foreign[i][1]);
+            return KO_ERR_INPUT;
+        }
+    }
     /* Only regular files (and the curves/ directory) are a run's outputs:
      * a symbolic link would send the writes, a truncation or --force's
      * removals to another directory, and a FIFO or device would block the
