@@ -379,6 +379,64 @@ static void a_night_takes_at_most_50_bytes_a_design(void **state)
     assert_int_equal(file_size(d, "evaluations.csv"), -1);
 }
 
+/* --resume keeps the evaluations.csv a run left only while it is still
+ * the run's own (its header, its last row the store's last design); one
+ * changed since -- saved by a spreadsheet with CRLF line ends, a row
+ * deleted, the header renamed -- is written again from the store, with a
+ * note, where the run appended to whatever stood at the stored length
+ * and mixed the edit with its rows.  The reference is a run that was
+ * never interrupted. */
+static void an_edited_csv_is_written_again_on_resume(void **state)
+{
+    (void)state;
+    char ref[300], d[300], p[400];
+    snprintf(ref, sizeof ref, "%s/csv_ref", tmpdir);
+    assert_int_equal(sample(ref, "200", NULL), 0);
+    char *want = read_in(ref, "evaluations.csv");
+    assert_non_null(want);
+    for (int edit = 0; edit < 4; edit++) {
+        snprintf(d, sizeof d, "%s/csv_edit%d", tmpdir, edit);
+        assert_int_equal(sample(d, "100", NULL), 0);
+        snprintf(p, sizeof p, "%s/evaluations.csv", d);
+        char *t = read_in(d, "evaluations.csv");
+        assert_non_null(t);
+        size_t n = strlen(t);
+        char *e = malloc(2 * n + 1), *o = e;
+        assert_non_null(e);
+        int line = 0;
+        for (const char *c = t; *c; c++) {
+            if (edit == 1 && line == 50) { /* row 49 deleted */
+                line += *c == '\n';
+                continue;
+            }
+            if (edit == 0 && *c == '\n')
+                *o++ = '\r';
+            *o++ = *c;
+            line += *c == '\n';
+        }
+        *o = '\0';
+        if (edit == 2)
+            memcpy(e, "INDEX", 5); /* same length, other header */
+        if (edit != 3)             /* 3: untouched, the control */
+            write_file(p, e);
+        free(e);
+        free(t);
+        cli_result r = resume(d, "200", NULL);
+        assert_int_equal(r.status, 0);
+        if (edit == 3)
+            assert_null(strstr(r.err, "had been changed"));
+        else
+            assert_non_null(strstr(r.err, "evaluations.csv had been changed "
+                                          "since the run wrote it"));
+        cli_free(&r);
+        char *got = read_in(d, "evaluations.csv");
+        assert_non_null(got);
+        assert_string_equal(got, want);
+        free(got);
+    }
+    free(want);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -388,6 +446,7 @@ int main(void)
         cmocka_unit_test(
             rows_that_contradict_themselves_and_other_versions_are_refused),
         cmocka_unit_test(a_night_takes_at_most_50_bytes_a_design),
+        cmocka_unit_test(an_edited_csv_is_written_again_on_resume),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

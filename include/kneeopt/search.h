@@ -181,6 +181,10 @@ typedef struct ko_search_result {
     int csv;                /* 1 if evaluations.csv was kept */
     int repaired;           /* 1 if --truncate-damaged cut the store at a
                                damaged block (resumed_from designs kept) */
+    int csv_rewritten;      /* 1 if --resume found evaluations.csv changed
+                               since the run wrote it (its header, or its
+                               last row not the store's last design) and
+                               wrote it again from the store */
 } ko_search_result;
 
 /* The valid --algorithm names, comma-separated, for messages and help. */

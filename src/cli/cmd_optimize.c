@@ -373,6 +373,12 @@ static int optimize(int argc, char *const *argv, FILE *out, FILE *err,
                     "kneeopt: note: the damaged store was cut after its "
                     "first %llu designs; the rest were evaluated again\n",
                     (unsigned long long)res.resumed_from);
+        if (res.csv_rewritten)
+            fprintf(err,
+                    "kneeopt: note: %s/evaluations.csv had been changed since "
+                    "the run wrote it; it was written again from the store "
+                    "(a copy you edit is best kept under another name)\n",
+                    dir);
         if (!quiet && !res.csv) {
             char why[64] = "--no-csv";
             if (so.csv == 0)

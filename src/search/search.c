@@ -1072,7 +1072,56 @@ static int csv_from_store(run *r, writer *w, long long upto)
  * on resume cut back to the length the store's last good block records,
  * or written again from the store when it is shorter (the disk lost its
  * tail) or the run before kept none. */
-static int open_csv(run *r, writer *w, int fresh, const good_point *g)
+/* Is the evaluations.csv kept at f, len bytes long where the store says
+ * the run left it, still the run's own: its header as write_header
+ * writes it, and its last line ending at len the row of design
+ * r->done - 1?  A file changed since (opened in a spreadsheet and saved,
+ * rows deleted or sorted) fails, and is written again from the store:
+ * appending to it would mix the edit with the run's rows. */
+static int csv_is_the_runs(const run *r, FILE *f, uint64_t len)
+{
+    char *head = NULL, tail[8192], want[32];
+    size_t hl = 0;
+    int ok = 0;
+    FILE *m = open_memstream(&head, &hl);
+    if (!m)
+        return 0;
+    ko_csv c;
+    ko_csv_init(&c, m, KO_CSV_DIGITS_EXACT);
+    write_header(r, &c);
+    if (fclose(m) != 0 || c.status != KO_OK || !head)
+        goto out;
+    char *got = malloc(hl ? hl : 1);
+    ok = got && (uint64_t)hl <= len && fseeko(f, 0, SEEK_SET) == 0 &&
+         fread(got, 1, hl, f) == hl && memcmp(got, head, hl) == 0;
+    free(got);
+    if (!ok || r->done == 0) {
+        ok = ok && len == (uint64_t)hl;
+        goto out;
+    }
+    /* the last row: from the newline before it to the one at len - 1 */
+    uint64_t from = len - (uint64_t)hl > sizeof tail ? len - sizeof tail
+                                                     : (uint64_t)hl;
+    size_t n = (size_t)(len - from);
+    ok = fseeko(f, (off_t)from, SEEK_SET) == 0 && fread(tail, 1, n, f) == n &&
+         n > 0 && tail[n - 1] == '\n';
+    if (ok) {
+        size_t at = n - 1;
+        while (at > 0 && tail[at - 1] != '\n')
+            at--;
+        /* a row cut by the window's start has no newline before it */
+        ok = at > 0 || from == (uint64_t)hl;
+        int wl = snprintf(want, sizeof want, "%llu,",
+                          (unsigned long long)(r->done - 1));
+        ok = ok && n - at > (size_t)wl && !memcmp(tail + at, want, (size_t)wl);
+    }
+out:
+    free(head);
+    return ok;
+}
+
+static int open_csv(run *r, writer *w, int fresh, const good_point *g,
+                    int *rewritten)
 {
     char *path = w->csvpath;
     snprintf(path, sizeof w->csvpath, "%s", dpath(r, "evaluations.csv"));
@@ -1086,9 +1135,17 @@ static int open_csv(run *r, writer *w, int fresh, const good_point *g)
         return KO_OK;
     }
     struct stat sb;
-    int keep = !fresh && g->csv_len != KO_STORE_NO_CSV &&
-               stat(path, &sb) == 0 && S_ISREG(sb.st_mode) &&
-               (uint64_t)sb.st_size >= g->csv_len;
+    const int had = !fresh && g->csv_len != KO_STORE_NO_CSV &&
+                    stat(path, &sb) == 0 && S_ISREG(sb.st_mode);
+    int keep = had && (uint64_t)sb.st_size >= g->csv_len;
+    *rewritten = had && !keep; /* cut short since */
+    if (keep) {
+        FILE *f = fopen(path, "r");
+        keep = f && csv_is_the_runs(r, f, g->csv_len);
+        if (f)
+            fclose(f);
+        *rewritten = !keep;
+    }
     w->csv = fopen(path, keep ? "r+" : "w");
     if (!w->csv || (keep && (ftruncate(fileno(w->csv), (off_t)g->csv_len) ||
                              fseeko(w->csv, 0, SEEK_END)))) {
@@ -1424,7 +1481,7 @@ static int search_locked(ko_problem *p, const ko_search_opts *o,
     if ((st = ko_store_open(sp, fresh ? 0 : g.end, &r->layout, &r->dict,
                             &W.store, err, errlen)) != KO_OK)
         goto done;
-    if ((st = open_csv(r, &W, fresh, &g)) != KO_OK)
+    if ((st = open_csv(r, &W, fresh, &g, &res->csv_rewritten)) != KO_OK)
         goto done;
     if (fresh) {
         /* the fingerprint, on disk before any design: a kill during the
