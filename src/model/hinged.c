@@ -549,7 +549,7 @@ static int femoral_distance(const hinged *h, const double *q, int *hint,
     const double lo = fmax(0.0, (best - 1) * h1), hi = fmin(tmax, (best + 1) * h1);
     double u = best * h1, F[2], F1[2], F2[2];
     for (int it = 0; it < 6; it++) {
-        if (ko_spline_eval(h->fem, u, F, F1, F2) != KO_OK)
+        if (ko_spline_eval_inline(h->fem, u, F, F1, F2) != KO_OK)
             return 1;
         const double r[2] = {F[0] - q[0], F[1] - q[1]};
         const double g = r[0] * F1[0] + r[1] * F1[1];
@@ -558,7 +558,7 @@ static int femoral_distance(const hinged *h, const double *q, int *hint,
             gp = F1[0] * F1[0] + F1[1] * F1[1];
         u = fmin(hi, fmax(lo, u - g / gp));
     }
-    if (u <= 0.0 || u >= tmax || ko_spline_eval(h->fem, u, F, F1, NULL))
+    if (u <= 0.0 || u >= tmax || ko_spline_eval_inline(h->fem, u, F, F1, NULL))
         return 1;
     *d = ((q[0] - F[0]) * -F1[1] + (q[1] - F[1]) * F1[0]) / ko_norm2(F1);
     return 0;
@@ -574,7 +574,7 @@ static double depth_at(const hinged *h, const double *x, double ct, double st,
     if (P0) {
         P[0] = P0[0];
         P[1] = P0[1];
-    } else if (ko_spline_eval(h->pat, t, P, NULL, NULL) != KO_OK) {
+    } else if (ko_spline_eval_inline(h->pat, t, P, NULL, NULL) != KO_OK) {
         return -HUGE_VAL;
     }
     ko_rot(ca, sa, P, w);
