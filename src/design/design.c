@@ -8,6 +8,7 @@
 #include "kneeopt/simulate.h"
 #include "kneeopt/spline.h"
 #include "kneeopt/status.h"
+#include "geom/spline_impl.h"
 #include "solve/fold.h"
 #include "solve/frame_columns.h"
 #include "solve/lu.h"
@@ -189,28 +190,33 @@ double ko_design_min_value(const ko_design_def *d, int i, double v)
 static int curvature_changes(const double *pts, size_t n)
 {
     ko_spline *s = NULL;
-    if (ko_spline_create(pts, n, &s) != KO_OK)
-        return -1;
+    if (n > KO_MAX_SPLINE_POINTS || ko_spline_create(pts, n, &s) != KO_OK)
+        return -1; /* (a parameter's surface never has more points) */
     enum { PER = 16 };
-    size_t ns = (n - 1) * PER + 1;
+    const size_t ns = (n - 1) * PER + 1;
+    /* the curvatures once, then the largest and the sign changes above
+     * 1e-9 of it (the two passes read the same values) */
+    double kap[(KO_MAX_SPLINE_POINTS - 1) * PER + 1];
     double kmax = 0.0, prev = 0.0;
     int changes = 0;
-    for (int pass = 0; pass < 2; pass++)
-        for (size_t k = 0; k < ns; k++) {
-            double t = (double)k / PER, q[2], d1[2], d2[2];
-            ko_spline_eval(s, t, q, d1, d2);
-            double sp = hypot(d1[0], d1[1]);
-            double kap = (d1[0] * d2[1] - d1[1] * d2[0]) / (sp * sp * sp);
-            if (pass == 0) {
-                kmax = fmax(kmax, fabs(kap));
-                continue;
-            }
-            if (fabs(kap) <= 1e-9 * kmax)
-                continue;
-            if (prev != 0.0 && (kap > 0.0) != (prev > 0.0))
-                changes++;
-            prev = kap;
-        }
+    for (size_t k = 0; k < ns; k++) {
+        double t = (double)k / PER, q[2];
+        double d1[2] = {0.0, 0.0}, d2[2] = {0.0, 0.0}; /* t is in range */
+        ko_spline_eval_inline(s, t, q, d1, d2);
+        double sp = hypot(d1[0], d1[1]);
+        kap[k] = (d1[0] * d2[1] - d1[1] * d2[0]) / (sp * sp * sp);
+        /* fmax(kmax, |kap|) without the call: a NaN is skipped as fmax
+         * skips it, and equal values are the same double (both >= 0) */
+        const double a = fabs(kap[k]);
+        kmax = a > kmax ? a : kmax;
+    }
+    for (size_t k = 0; k < ns; k++) {
+        if (fabs(kap[k]) <= 1e-9 * kmax)
+            continue;
+        if (prev != 0.0 && (kap[k] > 0.0) != (prev > 0.0))
+            changes++;
+        prev = kap[k];
+    }
     ko_spline_destroy(s);
     return changes;
 }
