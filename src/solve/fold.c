@@ -28,6 +28,26 @@ enum { NMAX = KO_MAX_X + 1 };
 
 #include "solve/lu.h"
 
+/* lu_factor and lu_apply, with the size a constant for the hinged model's
+ * 8x8 augmented matrix (7 unknowns and lambda): the same arithmetic in
+ * the same order, its loops unrolled (the dense factorisation was most of
+ * a corrector step's own instructions) */
+static int aug_factor(int N, double *A, int *piv, double *dinv, double amax)
+{
+    if (N == 8)
+        return lu_factor(8, A, piv, dinv, amax);
+    return lu_factor(N, A, piv, dinv, amax);
+}
+
+static void aug_apply(int N, const double *A, const int *piv,
+                      const double *dinv, double *b)
+{
+    if (N == 8)
+        lu_apply(8, A, piv, dinv, b);
+    else
+        lu_apply(N, A, piv, dinv, b);
+}
+
 enum {
     FOLLOW_STEPS = 200, /* accepted or rejected arclength steps, and 40
                            more a degree of the span (0.05 deg a step) */
@@ -102,9 +122,13 @@ static int augmented(const branch *b, const double *x, double lam,
     for (int j = 0; j < n; j++)
         A[n * N + j] = t[j] / b->s2[j];
     A[n * N + n] = t[n];
-    for (int k = 0; k < N * N; k++)
-        amax = fmax(amax, fabs(A[k]));
-    return lu_factor(N, A, piv, dinv, amax) ? 3 : 0;
+    for (int k = 0; k < N * N; k++) {
+        /* fmax(amax, a) without the call: a NaN a leaves amax as fmax
+         * does, and for the equal values of a >= 0 either is the same */
+        const double a = fabs(A[k]);
+        amax = a > amax ? a : amax;
+    }
+    return aug_factor(N, A, piv, dinv, amax) ? 3 : 0;
 }
 
 /* The unit tangent at a point whose augmented matrix (built with the
@@ -116,7 +140,7 @@ static void tangent(const branch *b, const double *A, const int *piv,
     for (int i = 0; i < n; i++)
         t[i] = 0.0;
     t[n] = 1.0;
-    lu_apply(n + 1, A, piv, dinv, t);
+    aug_apply(n + 1, A, piv, dinv, t);
     double s = 0.0;
     for (int i = 0; i < n; i++)
         s += t[i] * t[i] / b->s2[i];
@@ -195,8 +219,10 @@ static int follow(const ko_model *m, double th0, double fq0, double th1,
                 0)
                 break;
             double gmax = 0.0;
-            for (int i = 0; i < n; i++)
-                gmax = fmax(gmax, fabs(g[i]));
+            for (int i = 0; i < n; i++) {
+                const double a = fabs(g[i]); /* fmax(gmax, a), as above */
+                gmax = a > gmax ? a : gmax;
+            }
             if (gmax <= opts->ftol) {
                 /* converged: the tangent needs this point's g_lambda */
                 ok = its == 0 || augmented(&b, zn, zn[n], t, A, piv, dinv, g,
@@ -210,7 +236,7 @@ static int follow(const ko_model *m, double th0, double fq0, double th1,
             for (int i = 0; i < n; i++)
                 dz[i] = -g[i];
             dz[n] = -r;
-            lu_apply(N, A, piv, dinv, dz);
+            aug_apply(N, A, piv, dinv, dz);
             for (int i = 0; i <= n; i++)
                 zn[i] += dz[i];
         }
