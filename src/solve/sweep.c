@@ -17,6 +17,19 @@
 #include <math.h>
 #include <string.h>
 
+/* x = y for the nx unknowns: memcpy of a constant size for the usual
+ * models (7 and 9 unknowns), which the compiler writes as a few moves,
+ * where a variable size costs a call to libc's memcpy (a few a frame). */
+static inline void copy_x(double *x, const double *y, int nx)
+{
+    if (nx == 7)
+        memcpy(x, y, 7 * sizeof *x);
+    else if (nx == 9)
+        memcpy(x, y, 9 * sizeof *x);
+    else
+        memcpy(x, y, (size_t)nx * sizeof *x);
+}
+
 /* The last solved states, oldest first, for the predictor. */
 #define KO_HIST 5 /* quartic extrapolation */
 typedef struct state {
@@ -24,21 +37,30 @@ typedef struct state {
     double x[KO_MAX_X];
 } state;
 typedef struct history {
-    int n;            /* states held, 0..KO_HIST */
-    state s[KO_HIST]; /* s[n-1] is the newest */
+    int n;   /* states held, 0..KO_HIST */
+    int off; /* where the oldest is in buf: HS(h)[n-1] is the newest */
+    /* twice the states held, so that a push moves the states down only
+     * every KO_HIST + 1 pushes (one memmove a frame cost more than the
+     * predictor's arithmetic) */
+    state buf[2 * KO_HIST];
 } history;
+#define HS(h) ((h)->buf + (h)->off)
 
 static void hist_push(history *h, double theta, double fq, const double *x,
                       int nx)
 {
     if (h->n == KO_HIST) {
-        memmove(h->s, h->s + 1, (KO_HIST - 1) * sizeof h->s[0]);
+        h->off++; /* the oldest drops out */
         h->n--;
     }
-    state *t = &h->s[h->n++];
+    if (h->off + h->n == 2 * KO_HIST) {
+        memmove(h->buf, HS(h), (size_t)h->n * sizeof h->buf[0]);
+        h->off = 0;
+    }
+    state *t = &HS(h)[h->n++];
     t->theta = theta;
     t->fq = fq;
-    memcpy(t->x, x, (size_t)nx * sizeof *x);
+    copy_x(t->x, x, nx);
 }
 
 /* Predictor at theta: Lagrange extrapolation through the newest states.
@@ -54,15 +76,15 @@ static void hist_push(history *h, double theta, double fq, const double *x,
 static void predict(int nx, const history *h, double theta, const double *lb,
                     const double *ub, double *x)
 {
-    const state *c = &h->s[h->n - 1];
-    memcpy(x, c->x, (size_t)nx * sizeof *x);
+    const state *c = &HS(h)[h->n - 1];
+    copy_x(x, c->x, nx);
     if (h->n >= 2) {
-        double last = c->theta - h->s[h->n - 2].theta;
+        double last = c->theta - HS(h)[h->n - 2].theta;
         int m = h->n;
         if (last != 0.0 && fabs(theta - c->theta) <= 2.0 * fabs(last)) {
             /* uniform spacing (to 1e-9) for the high orders */
             for (int k = h->n - 2; k > 0; k--) {
-                double d = h->s[k].theta - h->s[k - 1].theta;
+                double d = HS(h)[k].theta - HS(h)[k - 1].theta;
                 if (fabs(d - last) > 1e-9 * fabs(last)) {
                     m = h->n - k < 3 ? h->n - k : 3;
                     break;
@@ -70,7 +92,7 @@ static void predict(int nx, const history *h, double theta, const double *lb,
             }
             if (m > h->n)
                 m = h->n;
-            const state *q = &h->s[h->n - m];
+            const state *q = &HS(h)[h->n - m];
             double L[KO_HIST];
             const double ahead = theta - c->theta;
             if (m == KO_HIST && fabs(ahead - last) <= 1e-9 * fabs(last)) {
@@ -118,7 +140,7 @@ static void predict(int nx, const history *h, double theta, const double *lb,
 static int off_branch(int nx, const history *h, double theta,
                       const double *xpred, const double *x)
 {
-    const state *a = &h->s[h->n - 2], *b = &h->s[h->n - 1];
+    const state *a = &HS(h)[h->n - 2], *b = &HS(h)[h->n - 1];
     const double last = b->theta - a->theta;
     if (last == 0.0)
         return 0;
@@ -168,7 +190,7 @@ static void store(const ko_model *m, ko_frame *fr, double theta, double fq,
     const int n = cls->nx;
     fr->theta = theta;
     fr->fq = fq;
-    memcpy(fr->x, x, (size_t)n * sizeof *x);
+    copy_x(fr->x, x, n);
     for (int i = n; i < KO_MAX_X; i++)
         fr->x[i] = NAN;
     for (int i = 0; i < KO_MAX_OUT; i++)
@@ -230,9 +252,9 @@ static int jump(const ko_model *m, double th, double f, const double *w,
     for (int start = 0; start < JUMP_STARTS + 2; start++) {
         ko_solve_info pol;
         if (start == 0)
-            memcpy(x, xp, (size_t)nx * sizeof *x);
+            copy_x(x, xp, nx);
         else if (start == 1)
-            memcpy(x, x0, (size_t)nx * sizeof *x);
+            copy_x(x, x0, nx);
         else if (ko_lattice_guess(m, start - 2, xp, lb, ub, x))
             break;
         int rc = ko_lm_solve(m, th, f, w, lb, ub, x, opts, info);
@@ -286,7 +308,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
      * (ko_model_class.fq_ref), the initial guess's forces scaled to it. */
     const double fr = m->cls->fq_ref;
     double x0n[KO_MAX_X];
-    memcpy(x0n, x0, (size_t)nx * sizeof *x0n);
+    copy_x(x0n, x0, nx);
     if (fr > 0.0 && n > 0) {
         const double f_first = fq ? fq[0] : fq0;
         if (!(f_first > 0.0) || !isfinite(f_first))
@@ -312,7 +334,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
         if (hist.n == 0) {
             /* First assembly (or re-assembly if nothing has converged
              * yet): from the initial guess. */
-            memcpy(x, x0, (size_t)nx * sizeof *x);
+            copy_x(x, x0, nx);
             rc = ko_newton_solve(m, th, f, w, lb, ub, x, &opts, &info);
             if (rc < 0)
                 return abort_sweep(rc, frames, theta, fq, fq0, k, n);
@@ -332,7 +354,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                 ko_solver_opts lo = opts;
                 if (repeat && lo.assembly_iter > 100)
                     lo.assembly_iter = 100;
-                memcpy(x, x0, (size_t)nx * sizeof *x);
+                copy_x(x, x0, nx);
                 rc = ko_lm_solve(m, th, f, w, lb, ub, x, &lo, &info);
                 if (rc < 0)
                     return abort_sweep(rc, frames, theta, fq, fq0, k, n);
@@ -357,7 +379,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                 ko_solver_opts po = opts;
                 ko_solve_info pi;
                 double xs[KO_MAX_X];
-                memcpy(xs, x, (size_t)nx * sizeof *x);
+                copy_x(xs, x, nx);
                 po.ftol = 1e-4 * opts.ftol;
                 po.max_iter = 3;
                 rc = ko_newton_solve(m, th, f, w, lb, ub, x, &po, &pi);
@@ -368,12 +390,12 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                 if (pi.converged)
                     info = pi;
                 else
-                    memcpy(x, xs, (size_t)nx * sizeof *x);
+                    copy_x(x, xs, nx);
             }
         } else {
             predict(nx, &hist, th, lb, ub, x);
             double xpred[KO_MAX_X];
-            memcpy(xpred, x, (size_t)nx * sizeof *x);
+            copy_x(xpred, x, nx);
             if (ko_model_frame(m, th, f, &fctx) == 0) {
                 rc =
                     ko_newton_solve_frame(m, &fctx, w, lb, ub, x, &opts, &info);
@@ -395,7 +417,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                  * branch by arclength to tell.  A path that confirms
                  * Newton's root leaves the frame as it was (its work is
                  * in the sweep's nfev, not in the frame's iterations). */
-                const state *e = &hist.s[hist.n - 1];
+                const state *e = &HS(&hist)[hist.n - 1];
                 double xf[KO_MAX_X], thf = NAN;
                 ko_solve_info fi;
                 rc = ko_branch_follow(m, e->theta, e->fq, th, f, e->x, w, lb,
@@ -408,7 +430,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                     same = fabs(xf[i] - x[i]) <= 1e-6 * (1.0 + fabs(x[i]));
                 if (rc == KO_FOLLOW_REACHED && !same) {
                     /* the branch's own root, not the one Newton found */
-                    memcpy(x, xf, (size_t)nx * sizeof *x);
+                    copy_x(x, xf, nx);
                     info = fi;
                     its += fi.iterations;
                 } else if (rc == KO_FOLLOW_FOLD) {
@@ -435,7 +457,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                  * the angle where it leaves. */
                 history hh = hist;     /* the sub-steps' own history */
                 double sub_fold = NAN; /* a fold a sub-step's check met */
-                const state *b = &hh.s[hh.n - 1];
+                const state *b = &HS(&hh)[hh.n - 1];
                 const double t0 = b->theta, f0 = b->fq;
                 double h = 0.5 * (th - t0), tb = t0;
                 int halvings = 1;
@@ -449,7 +471,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                     double f1 = f0 + sfrac * (f - f0);
                     double xps[KO_MAX_X];
                     predict(nx, &hh, t1, lb, ub, x);
-                    memcpy(xps, x, (size_t)nx * sizeof *x);
+                    copy_x(xps, x, nx);
                     rc = ko_newton_solve(m, t1, f1, w, lb, ub, x, &opts, &sub);
                     if (rc < 0)
                         return abort_sweep(rc, frames, theta, fq, fq0, k, n);
@@ -460,7 +482,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                         /* perhaps across a fold: the arclength path from
                          * the last sub-step tells; a path that loses the
                          * branch leaves the sub-step's root standing */
-                        const state *e = &hh.s[hh.n - 1];
+                        const state *e = &HS(&hh)[hh.n - 1];
                         double xf[KO_MAX_X], thf = NAN;
                         ko_solve_info fi;
                         rc = ko_branch_follow(m, e->theta, e->fq, t1, f1, e->x,
@@ -477,7 +499,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                             break;
                         }
                         if (rc == KO_FOLLOW_REACHED)
-                            memcpy(x, xf, (size_t)nx * sizeof *x);
+                            copy_x(x, xf, nx);
                     }
                     if (sub.converged) {
                         hist_push(&hh, t1, f1, x, nx);
@@ -506,7 +528,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                     /* Shorter steps did not reach the frame: follow the
                      * branch by arclength from the last solved state
                      * (unless a sub-step's path already met a fold). */
-                    const state *e = &hh.s[hh.n - 1];
+                    const state *e = &HS(&hh)[hh.n - 1];
                     double xf[KO_MAX_X], thf = sub_fold;
                     ko_solve_info fi;
                     memset(&fi, 0, sizeof fi);
@@ -518,7 +540,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                     if (rc < 0)
                         return abort_sweep(rc, frames, theta, fq, fq0, k, n);
                     if (rc == KO_FOLLOW_REACHED) {
-                        memcpy(x, xf, (size_t)nx * sizeof *x);
+                        copy_x(x, xf, nx);
                         info = fi;
                         its += fi.iterations;
                         st.nfev += fi.nfev;
