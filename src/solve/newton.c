@@ -355,9 +355,9 @@ KO_INLINE int newton(const int n, const ko_model *m, const ko_frame_ctx *ctx,
     return KO_OK;
 }
 
-static int lm(const int n, const ko_model *m, const ko_frame_ctx *ctx,
-              const double *w, const double *lb, const double *ub, double *x,
-              const ko_solver_opts *opts, ko_solve_info *info)
+KO_INLINE int lm(const int n, const ko_model *m, const ko_frame_ctx *ctx,
+                 const double *w, const double *lb, const double *ub,
+                 double *x, const ko_solver_opts *opts, ko_solve_info *info)
 {
     double f[NMAX], J[NMAX * NMAX], dx[NMAX], xt[NMAX], ft[NMAX];
     double Jt[NMAX * NMAX];
@@ -469,6 +469,23 @@ static int newton_n(const ko_model *m, const ko_frame_ctx *ctx, const double *w,
     return newton(m->cls->nx, m, ctx, w, lb, ub, x, opts, info);
 }
 
+/* LM with the size a constant for the hinged model, as newton_7: the same
+ * arithmetic in the same order, its loops unrolled (a design's first
+ * assembly by LM cost more than the factorisation of its frames). */
+static int lm_7(const ko_model *m, const ko_frame_ctx *ctx, const double *w,
+                const double *lb, const double *ub, double *x,
+                const ko_solver_opts *opts, ko_solve_info *info)
+{
+    return lm(7, m, ctx, w, lb, ub, x, opts, info);
+}
+
+static int lm_n(const ko_model *m, const ko_frame_ctx *ctx, const double *w,
+                const double *lb, const double *ub, double *x,
+                const ko_solver_opts *opts, ko_solve_info *info)
+{
+    return lm(m->cls->nx, m, ctx, w, lb, ub, x, opts, info);
+}
+
 int ko_newton_solve_frame(const ko_model *m, const ko_frame_ctx *ctx,
                           const double *w, const double *lb, const double *ub,
                           double *x, const ko_solver_opts *opts,
@@ -517,5 +534,6 @@ int ko_lm_solve(const ko_model *m, double theta, double fq, const double *w,
         info->reason = KO_REASON_GEOMETRY;
         return KO_OK;
     }
-    return lm(m->cls->nx, m, &ctx, w, lb, ub, x, opts, info);
+    return m->cls->nx == 7 ? lm_7(m, &ctx, w, lb, ub, x, opts, info)
+                           : lm_n(m, &ctx, w, lb, ub, x, opts, info);
 }
