@@ -229,16 +229,16 @@ static int create(const void *params, void **self, char *err, size_t errlen)
         goto fail;
     }
     for (int k = 0; k < h->nfs; k++) {
-        double F1[2];
-        ko_spline_eval(h->fem, (double)k / PEN_PER_F, h->fs + 2 * k, F1,
-                       NULL);
+        double F1[2] = {0.0, 0.0}; /* k / PEN_PER_F is in range */
+        ko_spline_eval_inline(h->fem, (double)k / PEN_PER_F, h->fs + 2 * k,
+                              F1, NULL);
         double g = ko_norm2(F1);
         h->fn[2 * k] = g > 0.0 ? -F1[1] / g : 0.0;
         h->fn[2 * k + 1] = g > 0.0 ? F1[0] / g : 0.0;
     }
     for (int k = 0; k < h->nps; k++)
-        ko_spline_eval(h->pat, (double)k / PEN_PER_P, h->ps + 2 * k, NULL,
-                       NULL);
+        ko_spline_eval_inline(h->pat, (double)k / PEN_PER_P, h->ps + 2 * k,
+                              NULL, NULL);
     *self = h;
     return KO_OK;
 fail:
