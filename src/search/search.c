@@ -1068,10 +1068,6 @@ static int csv_from_store(run *r, writer *w, long long upto)
     return st;
 }
 
-/* Opens evaluations.csv for a run that keeps it: fresh (header only), or
- * on resume cut back to the length the store's last good block records,
- * or written again from the store when it is shorter (the disk lost its
- * tail) or the run before kept none. */
 /* Is the evaluations.csv kept at f, len bytes long where the store says
  * the run left it, still the run's own: its header as write_header
  * writes it, and its last line ending at len the row of design
@@ -1099,18 +1095,20 @@ static int csv_is_the_runs(const run *r, FILE *f, uint64_t len)
         ok = ok && len == (uint64_t)hl;
         goto out;
     }
-    /* the last row: from the newline before it to the one at len - 1 */
-    uint64_t from = len - (uint64_t)hl > sizeof tail ? len - sizeof tail
-                                                     : (uint64_t)hl;
+    /* the last row, with the newline before it (the header's last byte
+     * at the least): a row of up to sizeof tail - 1 bytes fits whole */
+    uint64_t from = len - ((uint64_t)hl - 1) > sizeof tail
+                        ? len - sizeof tail
+                        : (uint64_t)hl - 1;
     size_t n = (size_t)(len - from);
     ok = fseeko(f, (off_t)from, SEEK_SET) == 0 && fread(tail, 1, n, f) == n &&
-         n > 0 && tail[n - 1] == '\n';
+         n > 1 && tail[n - 1] == '\n';
     if (ok) {
         size_t at = n - 1;
         while (at > 0 && tail[at - 1] != '\n')
             at--;
         /* a row cut by the window's start has no newline before it */
-        ok = at > 0 || from == (uint64_t)hl;
+        ok = at > 0;
         int wl = snprintf(want, sizeof want, "%llu,",
                           (unsigned long long)(r->done - 1));
         ok = ok && n - at > (size_t)wl && !memcmp(tail + at, want, (size_t)wl);
@@ -1120,6 +1118,10 @@ out:
     return ok;
 }
 
+/* Opens evaluations.csv for a run that keeps it: fresh (header only), or
+ * on resume cut back to the length the store's last good block records,
+ * or written again from the store when it is shorter (the disk lost its
+ * tail), changed since (csv_is_the_runs) or the run before kept none. */
 static int open_csv(run *r, writer *w, int fresh, const good_point *g,
                     int *rewritten)
 {
