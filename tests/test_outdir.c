@@ -377,6 +377,45 @@ static void study_writes_only_into_an_empty_or_its_own_directory(void **state)
     }
     assert_int_equal(count_cases(sdir), 7);
 
+    /* nor a simulation's (rmse.csv, summary.csv), even with --force */
+    snprintf(sdir, sizeof sdir, "%s/a_simulation", tmpdir);
+    r = cli_run("simulate", KO_SOURCE_DIR "/problems/hinged_simulator.yaml",
+                "-o", sdir, "-q", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    for (int force = 0; force < 2; force++) {
+        r = cli_run("optimize", DESIGN, "-o", sdir, "--budget", "40", "-q",
+                    "--no-curves", force ? "--force" : NULL, NULL);
+        assert_int_equal(r.status, 2);
+        assert_non_null(strstr(r.err, "holds the output of a simulation"));
+        cli_free(&r);
+        assert_false(exists_in(sdir, "run.json"));
+        assert_false(exists_in(sdir, "evaluations.bin"));
+    }
+    assert_true(exists_in(sdir, "rmse.csv"));
+
+    /* but a summary.csv of the user's own (not a study's or a
+     * simulation's header) is another file, kept like a README: a search
+     * starts beside it, resumes and is replaced with --force */
+    snprintf(sdir, sizeof sdir, "%s/own_summary", tmpdir);
+    assert_int_equal(mkdir(sdir, 0777), 0);
+    char own[400];
+    snprintf(own, sizeof own, "%s/summary.csv", sdir);
+    write_file(own, "design,note\nA,my notes\n");
+    const char *again[] = {NULL, "--resume", "--force"};
+    for (int k = 0; k < 3; k++) {
+        r = cli_run("optimize", DESIGN, "-o", sdir, "--budget",
+                    k == 1 ? "60" : "40", "-q", "--no-curves", again[k],
+                    NULL);
+        assert_int_equal(r.status, 0);
+        cli_free(&r);
+        assert_true(exists_in(sdir, "pareto.csv"));
+        char *kept = read_in(sdir, "summary.csv");
+        assert_non_null(kept);
+        assert_string_equal(kept, "design,note\nA,my notes\n");
+        free(kept);
+    }
+
     /* its own: a second study with fewer cases leaves no stale case file
      * (a README beside it is kept) */
     snprintf(dir, sizeof dir, "%s/study", tmpdir);
