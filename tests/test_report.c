@@ -365,6 +365,37 @@ static void report_refuses_what_is_not_a_run(void **state)
     assert_int_equal(res.status, 2);
     assert_non_null(strstr(res.err, "is a directory; name a file"));
     cli_free(&res);
+    /* -o naming a file the report reads (the run's own, or the problem
+     * file run.json names): refused before it is overwritten, where the
+     * report replaced it and the run was lost */
+    {
+        char f[4][400];
+        snprintf(f[0], sizeof f[0], "%s/pareto.csv", r.dir);
+        snprintf(f[1], sizeof f[1], "%s/run.json", r.dir);
+        snprintf(f[2], sizeof f[2], "%s/evaluations.csv", r.dir);
+        snprintf(f[3], sizeof f[3], "%s", r.problem);
+        for (int i = 0; i < 4; i++) {
+            char *before = slurp_file(f[i]);
+            assert_non_null(before);
+            res = cli_run("report", r.dir, "-o", f[i], "--quiet", NULL);
+            assert_int_equal(res.status, 2);
+            assert_non_null(strstr(res.err, "would overwrite"));
+            cli_free(&res);
+            char *after = slurp_file(f[i]);
+            assert_non_null(after);
+            assert_string_equal(after, before);
+            free(before);
+            free(after);
+        }
+        /* a report under another name in the directory is written, and
+         * written again */
+        snprintf(f[0], sizeof f[0], "%s/front_report.txt", r.dir);
+        for (int k = 0; k < 2; k++) {
+            res = cli_run("report", r.dir, "-o", f[0], "--quiet", NULL);
+            assert_int_equal(res.status, 0);
+            cli_free(&res);
+        }
+    }
 
     /* a damaged pareto.csv: a NaN objective, a short row */
     snprintf(path, sizeof path, "%s/pareto.csv", r.dir);

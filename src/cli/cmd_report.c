@@ -1,11 +1,50 @@
 /* cmd_report.c - `kneeopt report`: the HTML report of a search or study. */
 #include "cli/cli.h"
 #include "io/clock.h"
+#include "io/outdir.h"
 #include "kneeopt/status.h"
 #include "report/report.h"
 
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+
+/* Whether out is a file of the directory being reported (in it or in its
+ * curves/) other than an HTML page: the run's or the study's own files
+ * (pareto.csv, run.json, summary.csv, case_NNN.csv, ...) or the user's
+ * beside them, which a report written over would destroy.  A FIFO is
+ * not opened (stat: not a regular file, refused as one of the files). */
+static int is_a_file_of(const char *dir, const char *out)
+{
+    struct stat sb;
+    if (stat(out, &sb) != 0 || S_ISDIR(sb.st_mode))
+        return 0;
+    size_t n = strlen(out);
+    if (n >= 5 && !strcmp(out + n - 5, ".html"))
+        return 0;
+    /* an earlier report under another name is written again */
+    static const char page[] = "<!DOCTYPE html>";
+    char head[sizeof page - 1];
+    FILE *f = S_ISREG(sb.st_mode) ? fopen(out, "r") : NULL;
+    int report = f && fread(head, 1, sizeof head, f) == sizeof head &&
+                 !memcmp(head, page, sizeof head);
+    if (f)
+        fclose(f);
+    if (report)
+        return 0;
+    const char *slash = strrchr(out, '/');
+    char *parent = malloc(n + 2), *curves = malloc(strlen(dir) + 8);
+    int in = 0;
+    if (parent && curves) {
+        snprintf(parent, n + 2, "%.*s", slash ? (int)(slash - out) + 1 : 1,
+                 slash ? out : ".");
+        snprintf(curves, strlen(dir) + 8, "%s/curves", dir);
+        in = ko_same_file(parent, dir) || ko_same_file(parent, curves);
+    }
+    free(parent);
+    free(curves);
+    return in;
+}
 
 int ko_cmd_report(int argc, char *const *argv, FILE *out, FILE *err)
 {
@@ -61,6 +100,12 @@ int ko_cmd_report(int argc, char *const *argv, FILE *out, FILE *err)
     if (problem && kind != KO_REPORT_SEARCH)
         return ko_cli_usage_error(err, "report",
                                   "--problem is for a search directory");
+    if (c.output && is_a_file_of(dir, c.output))
+        return ko_cli_usage_error(err, "report",
+                                  "-o %s is a file of %s, which the report "
+                                  "would overwrite; name another file (the "
+                                  "default is %s/report.html)",
+                                  c.output, dir, dir);
     char *deflt = NULL;
     const char *output = c.output;
     if (!output) {

@@ -13,6 +13,7 @@
 #include "io/atomic.h"
 #include "io/infile.h"
 #include "io/json.h"
+#include "io/outdir.h"
 #include "kneeopt/design.h"
 #include "kneeopt/hinged.h"
 #include "kneeopt/load.h"
@@ -962,6 +963,14 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
     probpath = problem ? strdup(problem) : find_problem(dir, named);
     if (!probpath) {
         st = KO_ERR_NOMEM;
+        goto done;
+    }
+    if (ko_same_file(out, probpath)) {
+        snprintf(err, errlen,
+                 "%s is the problem file of the run (%s names it), which the "
+                 "report would overwrite; name another file",
+                 out, runp);
+        st = KO_ERR_INPUT;
         goto done;
     }
     if ((st = ko_problem_load(probpath, NULL, 0, &p, err, errlen)) != KO_OK) {
