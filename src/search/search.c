@@ -1068,10 +1068,6 @@ static int csv_from_store(run *r, writer *w, long long upto)
     return st;
 }
 
-/* Opens evaluations.csv for a run that keeps it: fresh (header only), or
- * on resume cut back to the length the store's last good block records,
- * or written again from the store when it is shorter (the disk lost its
- * tail) or the run before kept none. */
 /* Is the evaluations.csv kept at f, len bytes long where the store says
  * the run left it, still the run's own: its header as write_header
  * writes it, and its last line ending at len the row of design
@@ -1099,18 +1095,20 @@ static int csv_is_the_runs(const run *r, FILE *f, uint64_t len)
         ok = ok && len == (uint64_t)hl;
         goto out;
     }
-    /* the last row: from the newline before it to the one at len - 1 */
-    uint64_t from = len - (uint64_t)hl > sizeof tail ? len - sizeof tail
-                                                     : (uint64_t)hl;
+    /* the last row, with the newline before it (the header's last byte
+     * at the least): a row of up to sizeof tail - 1 bytes fits whole */
+    uint64_t from = len - ((uint64_t)hl - 1) > sizeof tail
+                        ? len - sizeof tail
+                        : (uint64_t)hl - 1;
     size_t n = (size_t)(len - from);
     ok = fseeko(f, (off_t)from, SEEK_SET) == 0 && fread(tail, 1, n, f) == n &&
-         n > 0 && tail[n - 1] == '\n';
+         n > 1 && tail[n - 1] == '\n';
     if (ok) {
         size_t at = n - 1;
         while (at > 0 && tail[at - 1] != '\n')
             at--;
         /* a row cut by the window's start has no newline before it */
-        ok = at > 0 || from == (uint64_t)hl;
+        ok = at > 0;
         int wl = snprintf(want, sizeof want, "%llu,",
                           (unsigned long long)(r->done - 1));
         ok = ok && n - at > (size_t)wl && !memcmp(tail + at, want, (size_t)wl);
@@ -1120,6 +1118,10 @@ out:
     return ok;
 }
 
+/* Opens evaluations.csv for a run that keeps it: fresh (header only), or
+ * on resume cut back to the length the store's last good block records,
+ * or written again from the store when it is shorter (the disk lost its
+ * tail), changed since (csv_is_the_runs) or the run before kept none. */
 static int open_csv(run *r, writer *w, int fresh, const good_point *g,
                     int *rewritten)
 {
@@ -1199,6 +1201,22 @@ static void mark_stale_running(const char *dir)
     free(text);
 }
 
+/* Whether path is a regular file (not through a link) whose first bytes
+ * are head. */
+static int file_starts_with(const char *path, const char *head)
+{
+    struct stat sb;
+    char got[64];
+    size_t n = strlen(head);
+    if (n > sizeof got || lstat(path, &sb) != 0 || !S_ISREG(sb.st_mode))
+        return 0;
+    FILE *f = fopen(path, "r");
+    int ok = f && fread(got, 1, n, f) == n && !memcmp(got, head, n);
+    if (f)
+        fclose(f);
+    return ok;
+}
+
 /* Called with the directory locked: removes the temporaries of a killed
  * run, and refuses a directory that holds an earlier run's outputs unless
  * it is continued (--resume) or replaced (--force).  Never touches the
@@ -1225,19 +1243,24 @@ static int claim_dir(const ko_problem *p, const ko_search_opts *o, char *err,
     }
     /* A study's or a simulation's directory is not a search's: their
      * outputs would mix (and `kneeopt report` could not tell which run
-     * the directory holds).  --force replaces a search, never those. */
-    static const char *const foreign[][2] = {
-        {"rmse.csv", "a simulation (rmse.csv, summary.csv)"},
-        {"summary.csv", "a study (summary.csv, case_NNN.csv)"}};
+     * the directory holds).  --force replaces a search, never those.
+     * They are told by their files' headers, as `kneeopt study` and
+     * `kneeopt simulate` tell their own: a summary.csv of the user's
+     * beside a search is another file, kept like a README. */
+    static const char *const foreign[][3] = {
+        {"summary.csv", "case,", "a study (summary.csv, case_NNN.csv)"},
+        {"summary.csv", "quantity,unit,rmse_mean",
+         "a simulation (summary.csv, rmse.csv)"},
+        {"rmse.csv", "trial,file,frames,failed,rmse_",
+         "a simulation (summary.csv, rmse.csv)"}};
     for (size_t i = 0; i < sizeof foreign / sizeof foreign[0]; i++) {
-        struct stat sb;
         snprintf(path, sizeof path, "%s/%s", o->dir, foreign[i][0]);
-        if (lstat(path, &sb) == 0) {
+        if (file_starts_with(path, foreign[i][1])) {
             snprintf(err, errlen,
                      "%s holds the output of %s, not of a search: a search "
                      "writes into an empty directory or one of an earlier "
                      "search; choose another directory",
-                     o->dir, foreign[i][1]);
+                     o->dir, foreign[i][2]);
             return KO_ERR_INPUT;
         }
     }
