@@ -46,6 +46,34 @@ static int is_a_file_of(const char *dir, const char *out)
     return in;
 }
 
+/* The store's read, on stderr: a line every 2 s once it has taken 1 s
+ * (a store of 10^8 designs takes minutes; a small one says nothing). */
+typedef struct progress {
+    FILE *err;
+    double t0, last;
+} progress;
+
+static void show_progress(void *ctx, int pass, long long done,
+                          long long total, uint64_t designs)
+{
+    progress *pg = ctx;
+    double now = ko_now();
+    if (now - pg->t0 < 1.0 || now - pg->last < 2.0)
+        return;
+    pg->last = now;
+    if (total > 0)
+        fprintf(pg->err,
+                "kneeopt: reading evaluations.bin, pass %d of 2: %.0f %% "
+                "(%llu designs)\n",
+                pass, 100.0 * (double)done / (double)total,
+                (unsigned long long)designs);
+    else
+        fprintf(pg->err,
+                "kneeopt: reading evaluations.bin, pass %d of 2: %llu "
+                "designs\n",
+                pass, (unsigned long long)designs);
+}
+
 int ko_cmd_report(int argc, char *const *argv, FILE *out, FILE *err)
 {
     ko_args a = {argc, argv, 1, NULL, NULL, 0, ""};
@@ -120,8 +148,12 @@ int ko_cmd_report(int argc, char *const *argv, FILE *out, FILE *err)
     char msg[1024] = "";
     ko_report_info info;
     double t0 = ko_now();
+    progress pg = {err, t0, 0.0};
+    ko_report_progress prog = {show_progress, &pg};
     int st = kind == KO_REPORT_SEARCH
-                 ? ko_report_search(dir, problem, output, &info, msg, sizeof msg)
+                 ? ko_report_search(dir, problem, output,
+                                    c.quiet ? NULL : &prog, &info, msg,
+                                    sizeof msg)
                  : ko_report_study(dir, output, &info, msg, sizeof msg);
     double dt = ko_now() - t0;
     if (st != KO_OK) {

@@ -8,6 +8,7 @@
  * geometry 1 um, forces 5 digits), NaN as null.
  */
 #include "report/report.h"
+#include "report/cloud.h"
 #include "report/csvread.h"
 #include "report/jsonscan.h"
 #include "io/atomic.h"
@@ -38,8 +39,6 @@ extern const char ko_report_css[];
  * about this many bytes for all designs' curves and animations. */
 #define CURVE_BYTES 480000.0
 #define ANIM_BYTES 560000.0
-#define CLOUD_FEASIBLE 1500
-#define CLOUD_INFEASIBLE 800
 #define MAX_FRONT 200 /* Pareto rows drawn with their curves (the others
                           as points) */
 
@@ -735,26 +734,6 @@ done:
     return st;
 }
 
-/* The evaluations of evaluations.csv, sampled: feasible ones as
- * [v..., o...], infeasible ones with finite objectives as [v..., o...,
- * reason]; the counts per reason over every row. */
-typedef struct cloud {
-    size_t nrows, nfeas;
-    double *feas, *inf; /* rows of nvars + nobj (+ 1 reason) values */
-    size_t nf, ni, capf, capi;
-    int *inf_reason;
-    size_t counts[KO_DREASON_COUNT + 1]; /* + unknown tokens */
-    int cut; /* line of a last row cut short (left out), or 0 */
-} cloud;
-
-static int reason_of(const char *tok)
-{
-    for (int r = 0; r < KO_DREASON_COUNT; r++)
-        if (!strcmp(ko_dreason_token(r), tok))
-            return r;
-    return KO_DREASON_COUNT;
-}
-
 static int push(double **a, size_t *n, size_t *cap, const double *row,
                 size_t w)
 {
@@ -771,11 +750,19 @@ static int push(double **a, size_t *n, size_t *cap, const double *row,
     return 0;
 }
 
-static int read_cloud(const char *path, const ko_design_def *d, cloud *c,
-                      char *err, size_t errlen)
+static int reason_of(const char *tok)
+{
+    for (int r = 0; r < KO_DREASON_COUNT; r++)
+        if (!strcmp(ko_dreason_token(r), tok))
+            return r;
+    return KO_DREASON_COUNT;
+}
+
+/* One pass of the cloud (report/cloud.h) over evaluations.csv. */
+static int read_cloud_pass(const char *path, const ko_design_def *d,
+                           ko_cloud *c, char *err, size_t errlen)
 {
     ko_csvr r;
-    memset(c, 0, sizeof *c);
     int st = ko_csvr_open(&r, path, err, errlen), got;
     if (st != KO_OK)
         return KO_ERR_INPUT;
@@ -794,6 +781,7 @@ static int read_cloud(const char *path, const ko_design_def *d, cloud *c,
     int vc[KO_MAX_DVARS], oc[KO_MAX_OBJ];
     int fc = h ? ko_csvr_col(h, nh, "feasible") : -1;
     int rc = h ? ko_csvr_col(h, nh, "reason") : -1;
+    int dc = h ? ko_csvr_col(h, nh, "detail") : -1;
     st = h ? map_header(d, h, nh, vc, oc, path, err, errlen) : KO_ERR_NOMEM;
     if (st == KO_OK && (fc < 0 || rc < 0)) {
         snprintf(err, errlen,
@@ -802,8 +790,7 @@ static int read_cloud(const char *path, const ko_design_def *d, cloud *c,
                  path);
         st = KO_ERR_PARSE;
     }
-    const size_t w = (size_t)(d->nvars + d->nobj) + 1;
-    double row[KO_MAX_DVARS + KO_MAX_OBJ + 1];
+    double v[KO_MAX_DVARS], o[KO_MAX_OBJ];
     while (st == KO_OK && (got = ko_csvr_next(&r, err, errlen)) > 0) {
         if (r.nf == 1 && !r.f[0][0])
             continue;
@@ -823,10 +810,10 @@ static int read_cloud(const char *path, const ko_design_def *d, cloud *c,
         }
         int bad = 0, finite = 1;
         for (int j = 0; j < d->nvars; j++)
-            bad |= ko_csvr_num(r.f[vc[j]], &row[j]);
+            bad |= ko_csvr_num(r.f[vc[j]], &v[j]);
         for (int j = 0; j < d->nobj; j++) {
-            bad |= ko_csvr_num(r.f[oc[j]], &row[d->nvars + j]);
-            finite &= isfinite(row[d->nvars + j]) != 0;
+            bad |= ko_csvr_num(r.f[oc[j]], &o[j]);
+            finite &= isfinite(o[j]) != 0;
         }
         int feas = !strcmp(r.f[fc], "1");
         if (bad || (!feas && strcmp(r.f[fc], "0")) || (feas && !finite)) {
@@ -835,18 +822,8 @@ static int read_cloud(const char *path, const ko_design_def *d, cloud *c,
             st = KO_ERR_PARSE;
             break;
         }
-        int reason = reason_of(r.f[rc]);
-        c->nrows++;
-        c->counts[reason]++;
-        row[w - 1] = reason;
-        if (feas) {
-            c->nfeas++;
-            if (push(&c->feas, &c->nf, &c->capf, row, w))
-                st = KO_ERR_NOMEM;
-        } else if (finite) {
-            if (push(&c->inf, &c->ni, &c->capi, row, w))
-                st = KO_ERR_NOMEM;
-        }
+        ko_cloud_row(c, feas, reason_of(r.f[rc]), finite, v, o,
+                     dc >= 0 ? r.f[dc] : "", &st);
     }
     if (st == KO_OK && got < 0)
         st = KO_ERR_PARSE;
@@ -857,25 +834,38 @@ static int read_cloud(const char *path, const ko_design_def *d, cloud *c,
     return st;
 }
 
-static void emit_cloud_rows(FILE *f, const double *a, size_t n, size_t w,
-                            size_t cap, int with_reason)
+/* The cloud of evaluations.csv: counted, then sampled (cloud.h). */
+static int read_cloud(const char *path, const ko_design_def *d, ko_cloud *c,
+                      char *err, size_t errlen)
 {
-    size_t stride = n > cap ? (n + cap - 1) / cap : 1;
-    int first = 1;
-    for (size_t i = 0; i < n; i += stride) {
+    int st = read_cloud_pass(path, d, c, err, errlen);
+    if (st == KO_OK)
+        st = ko_cloud_plan(c);
+    if (st == KO_OK)
+        st = read_cloud_pass(path, d, c, err, errlen);
+    return st;
+}
+
+static void emit_cloud_rows(FILE *f, const ko_cloud *c, int infeasible)
+{
+    const double *a = infeasible ? c->inf : c->feas;
+    size_t n = infeasible ? c->ni : c->nf,
+           w = (size_t)(c->nvars + c->nobj) + 1;
+    for (size_t i = 0; i < n; i++) {
         const double *row = a + i * w;
-        fputs(first ? "[" : ",[", f);
-        first = 0;
+        fputs(i ? ",[" : "[", f);
         for (size_t j = 0; j + 1 < w; j++) {
             if (j)
                 fputc(',', f);
             jnum(f, row[j], 6);
         }
-        if (with_reason) {
+        if (infeasible) {
             fputc(',', f);
             int r = (int)row[w - 1];
             ko_report_json_str(f, r < KO_DREASON_COUNT ? ko_dreason_token(r)
                                                        : "other");
+            fputc(',', f);
+            ko_report_json_str(f, c->inf_detail[i]);
         }
         fputc(']', f);
     }
@@ -902,7 +892,8 @@ static char *find_problem(const char *dir, const char *named)
 }
 
 int ko_report_search(const char *dir, const char *problem, const char *out,
-                     ko_report_info *info, char *err, size_t errlen)
+                     const ko_report_progress *prog, ko_report_info *info,
+                     char *err, size_t errlen)
 {
     ko_report_info dummy;
     if (!info)
@@ -910,16 +901,18 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
     memset(info, 0, sizeof *info);
     char *runp = path_join(dir, "run.json"), *parp = path_join(dir, "pareto.csv");
     char *evp = path_join(dir, "evaluations.csv");
+    char *binp = path_join(dir, "evaluations.bin");
     char *text = NULL, *probpath = NULL;
     front_row *rows = NULL;
     size_t nrows = 0;
-    cloud cl;
+    ko_cloud cl;
     memset(&cl, 0, sizeof cl);
+    const char *cloud_from = NULL; /* the file the cloud was read from */
     ko_problem *p = NULL;
     ko_design_ws *ws = NULL;
     ko_afile *af = NULL;
     int st = KO_ERR_NOMEM;
-    if (!runp || !parp || !evp)
+    if (!runp || !parp || !evp || !binp)
         goto done;
     if (ko_report_dir_kind(dir) != KO_REPORT_SEARCH) {
         snprintf(err, errlen,
@@ -1002,20 +995,44 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
     if ((st = read_front(parp, p->design, &rows, &nrows, err, errlen)) !=
         KO_OK)
         goto done;
-    int have_cloud = is_regular(evp);
-    if (have_cloud &&
-        (st = read_cloud(evp, p->design, &cl, err, errlen)) != KO_OK)
-        goto done;
-
-    if (cl.cut && !info->note[0])
-        snprintf(info->note, sizeof info->note,
-                 "%s:%d: the last row is cut short (a run stopped while "
-                 "writing it): left out of the sample",
-                 evp, cl.cut);
     ko_design_eval nominal;
     if ((st = ko_design_prepare(p, &nominal, err, errlen)) != KO_OK) {
         st = KO_ERR_INPUT;
         goto done;
+    }
+    /* the cloud: from evaluations.csv, or from the store when the run
+     * kept none (a budget above 1,000,000, or --no-csv) */
+    ko_cloud_init(&cl, p->design);
+    if (is_regular(evp)) {
+        cloud_from = evp;
+        if ((st = read_cloud(evp, p->design, &cl, err, errlen)) != KO_OK)
+            goto done;
+        if (cl.cut && !info->note[0])
+            snprintf(info->note, sizeof info->note,
+                     "%s:%d: the last row is cut short (a run stopped while "
+                     "writing it): left out of the sample",
+                     evp, cl.cut);
+    } else if (is_regular(binp)) {
+        ko_cloud_run rj = {0};
+        char rhash[64] = "";
+        if (ko_jscan_get(text, len, "problem_hash", &b, &e) == 0 &&
+            ko_jscan_string(text, b, e, rhash, sizeof rhash) == 0)
+            rj.hash = rhash;
+        if (ko_jscan_get(text, len, "seed", &b, &e) == 0) {
+            rj.seed = strtoull(text + b, NULL, 10);
+            rj.have_seed = 1;
+        }
+        if (ko_jscan_get(text, len, "budget", &b, &e) == 0)
+            rj.budget = strtoull(text + b, NULL, 10);
+        ko_cloud_progress cp = {prog ? prog->fn : NULL,
+                                prog ? prog->ctx : NULL};
+        char note[sizeof info->note];
+        cloud_from = binp;
+        if ((st = ko_cloud_from_store(binp, p, &rj, &cl, &cp, note,
+                                      sizeof note, err, errlen)) != KO_OK)
+            goto done;
+        if (note[0] && !info->note[0])
+            snprintf(info->note, sizeof info->note, "%s", note);
     }
     if ((st = ko_design_ws_create(p, &ws)) != KO_OK)
         goto done;
@@ -1096,14 +1113,20 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
                  mismatch, probpath);
     fputs(",\"note2\":", f);
     ko_report_json_str(f, mismatch ? info->note : "");
+    fputs(",\"cloud_source\":", f);
+    if (cloud_from)
+        ko_report_json_str(f, cloud_from + strlen(dir) + 1);
+    else
+        fputs("null", f);
     fputs(",\"cloud\":", f);
-    if (have_cloud) {
-        const size_t w = (size_t)(d->nvars + d->nobj) + 1;
-        fprintf(f, "{\"rows\":%zu,\"feasible_rows\":%zu,\"feasible\":[",
-                cl.nrows, cl.nfeas);
-        emit_cloud_rows(f, cl.feas, cl.nf, w, CLOUD_FEASIBLE, 0);
+    if (cloud_from) {
+        fprintf(f,
+                "{\"rows\":%zu,\"feasible_rows\":%zu,\"variables\":%s,"
+                "\"feasible\":[",
+                cl.nrows, cl.nfeas, cl.variables ? "true" : "false");
+        emit_cloud_rows(f, &cl, 0);
         fputs("],\"infeasible\":[", f);
-        emit_cloud_rows(f, cl.inf, cl.ni, w, CLOUD_INFEASIBLE, 1);
+        emit_cloud_rows(f, &cl, 1);
         fputs("],\"counts\":{", f);
         int first = 1;
         for (int r = 1; r <= KO_DREASON_COUNT; r++)
@@ -1114,8 +1137,7 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
                 first = 0;
             }
         fputs("}}", f);
-        info->cloud = (cl.nf > CLOUD_FEASIBLE ? CLOUD_FEASIBLE : cl.nf) +
-                      (cl.ni > CLOUD_INFEASIBLE ? CLOUD_INFEASIBLE : cl.ni);
+        info->cloud = cl.nf + cl.ni;
     } else {
         fputs("null", f);
     }
@@ -1129,14 +1151,14 @@ done:
         ko_afile_abort(af);
     ko_design_ws_destroy(ws);
     ko_problem_destroy(p);
-    free(cl.feas);
-    free(cl.inf);
+    ko_cloud_free(&cl);
     free(rows);
     free(text);
     free(probpath);
     free(runp);
     free(parp);
     free(evp);
+    free(binp);
     return st;
 }
 

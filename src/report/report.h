@@ -12,6 +12,7 @@
 #define KO_REPORT_REPORT_H
 
 #include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
 
 #include "kneeopt/design.h"
@@ -37,16 +38,28 @@ typedef struct ko_report_info {
     char note[512];   /* a warning for the user, or "" */
 } ko_report_info;
 
+/* Progress of a long read of the store: pass (1 or 2) of 2, bytes read
+ * of total (-1 if not known), designs read so far.  Called once a block. */
+typedef struct ko_report_progress {
+    void (*fn)(void *ctx, int pass, long long done, long long total,
+               uint64_t designs);
+    void *ctx;
+} ko_report_progress;
+
 /*
- * The report of the search in dir (pareto.csv, run.json, evaluations.csv
- * when kept) into the HTML file out.  problem: the design problem file, or
- * NULL to take the one run.json names (looked up as written, then from
- * dir and its parents).  Returns KO_OK; KO_ERR_INPUT / KO_ERR_PARSE with a
- * message naming the file (and line) for a directory that is not a run or
- * a damaged file; KO_ERR_IO when out cannot be written; KO_ERR_NOMEM.
+ * The report of the search in dir (pareto.csv, run.json, and
+ * evaluations.csv when kept, else the store evaluations.bin) into the
+ * HTML file out.  problem: the design problem file, or NULL to take the
+ * one run.json names (looked up as written, then from dir and its
+ * parents).  prog: NULL, or called while the store is read.  Returns
+ * KO_OK; KO_ERR_INPUT / KO_ERR_PARSE with a message naming the file (and
+ * line; for the store the block and its byte offset) for a directory that
+ * is not a run or a damaged file; KO_ERR_IO when out cannot be written;
+ * KO_ERR_NOMEM.
  */
 int ko_report_search(const char *dir, const char *problem, const char *out,
-                     ko_report_info *info, char *err, size_t errlen);
+                     const ko_report_progress *prog, ko_report_info *info,
+                     char *err, size_t errlen);
 
 /* The report of the study in dir (summary.csv, case_NNN.csv). */
 int ko_report_study(const char *dir, const char *out, ko_report_info *info,

@@ -15,14 +15,12 @@ typedef struct sampler_prop {
     size_t batch;
 } sampler_prop;
 
-static int sp_design_at(void *self, uint64_t i, double *v)
+int ko_prop_sampler_design(const ko_sampler *s, const ko_design_def *d,
+                           uint64_t i, double *v)
 {
-    sampler_prop *sp = self;
-    const ko_design_def *d = sp->env->p->design;
     double u[KO_MAX_DVARS];
-    if (i >= sp->total)
+    if (ko_sampler_point(s, i, u) != KO_OK)
         return KO_ERR_ARG;
-    ko_sampler_point(sp->s, i, u);
     for (int j = 0; j < d->nvars; j++) {
         const ko_design_var *dv = &d->vars[j];
         v[j] = dv->lower + u[j] * (dv->upper - dv->lower);
@@ -30,6 +28,14 @@ static int sp_design_at(void *self, uint64_t i, double *v)
             v[j] = dv->upper; /* exact at the bound */
     }
     return KO_OK;
+}
+
+static int sp_design_at(void *self, uint64_t i, double *v)
+{
+    sampler_prop *sp = self;
+    if (i >= sp->total)
+        return KO_ERR_ARG;
+    return ko_prop_sampler_design(sp->s, sp->env->p->design, i, v);
 }
 
 static int sp_create(const ko_prop_env *env, const char *name, void **self,

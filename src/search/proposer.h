@@ -105,6 +105,15 @@ typedef struct ko_proposer_class {
 } ko_proposer_class;
 
 extern const ko_proposer_class ko_proposer_sampler;
+
+struct ko_sampler;
+/* Design i of a sampler's run (the sampler made with the run's kind,
+ * dimension, budget and seed), mapped onto d's bounds exactly as the
+ * sampler proposer proposes it: for a reader of a store whose rows keep
+ * no design vector (kneeopt report).  KO_OK or KO_ERR_ARG (i beyond the
+ * sampler). */
+int ko_prop_sampler_design(const struct ko_sampler *s, const ko_design_def *d,
+                           uint64_t i, double *v);
 extern const ko_proposer_class ko_proposer_nlopt;
 extern const ko_proposer_class ko_proposer_ipopt;
 

@@ -358,7 +358,7 @@
     function rcolor(r) { var i = reasons.indexOf(r); return reasonColors[(i < 0 ? 0 : i) % reasonColors.length]; }
     function designText(label, v, o) {
       var s = label;
-      V.forEach(function (x, j) { s += '\n' + x.key + ' = ' + fmt(v[j], 6) + (x.unit ? ' ' + x.unit : ''); });
+      if (v) V.forEach(function (x, j) { s += '\n' + x.key + ' = ' + fmt(v[j], 6) + (x.unit ? ' ' + x.unit : ''); });
       O.forEach(function (x, j) { s += '\n' + x.name + ' = ' + fmt(o[j], 6) + (x.unit ? ' ' + x.unit : '') + ' (' + x.sense + ')'; });
       return s;
     }
@@ -393,8 +393,10 @@
           var k = ev.target.getAttribute('data-row');
           if (!k) return;
           var inf = k[0] === 'i', r = (inf ? cl.infeasible : cl.feasible)[+k.slice(1)];
-          showTip(ev, designText(inf ? 'infeasible: ' + r[nv + O.length] : 'feasible (not on the front)',
-                                 r.slice(0, nv), r.slice(nv, nv + O.length)));
+          var label = inf ? 'infeasible: ' + r[nv + O.length] + (r[nv + O.length + 1] ? ' (' + r[nv + O.length + 1] + ')' : '')
+                          : 'feasible (not on the front)';
+          if (cl.variables === false) label += '\n(design variables not kept by this run)';
+          showTip(ev, designText(label, cl.variables === false ? null : r.slice(0, nv), r.slice(nv, nv + O.length)));
         });
         cloudLayer.addEventListener('mouseleave', hideTip);
       }
@@ -422,9 +424,10 @@
       legend.appendChild(el('span', {text: '\u25cf Pareto design (' + D.front_rows.length + '; click to select)', style: 'color:#1f6fd1'}));
       legend.appendChild(el('span', {text: '\u25c6 nominal', style: 'color:#d62728'}));
       if (cl) {
-        legend.appendChild(el('span', {text: '\u25cf other feasible (' + cl.feasible_rows + '; ' + cl.feasible.length + ' drawn)', style: 'color:#999'}));
+        legend.appendChild(el('span', {text: '\u25cf other feasible (' + cl.feasible_rows + '; ' + cl.feasible.length + ' drawn, from ' + D.cloud_source + ')', style: 'color:#999'}));
+        if (cl.variables === false) legend.appendChild(el('span', {text: 'the run kept no design variables of these evaluations: objectives only'}));
       } else {
-        legend.appendChild(el('span', {text: 'evaluations.csv not in the directory: the other evaluations are not drawn'}));
+        legend.appendChild(el('span', {text: 'neither evaluations.csv nor evaluations.bin in the directory: the other evaluations are not drawn'}));
       }
       reasons.forEach(function (r) {
         legend.appendChild(el('span', {text: '\u00d7 infeasible, ' + r + ': ' + counts[r], style: 'color:' + rcolor(r)}));
