@@ -32,6 +32,7 @@
 #include "kneeopt/solver.h"
 #include "kneeopt/status.h"
 #include "report/jsonscan.h"
+#include "search/store.h"
 #include "solve/frame_columns.h"
 #include "support/cli_run.h"
 
@@ -267,9 +268,10 @@ typedef struct run_dir {
     char problem[256]; /* its problem file */
 } run_dir;
 
-/* A small search of a copy of hinge_design.yaml (2-deg frames) whose name
- * and output directory hold characters that must be escaped in HTML. */
-static void make_run(run_dir *r)
+/* A search of a copy of hinge_design.yaml (2-deg frames) whose name and
+ * output directory hold characters that must be escaped in HTML: budget
+ * designs of algorithm (NULL: Sobol). */
+static void make_run_of(run_dir *r, const char *budget, const char *algorithm)
 {
     make_tmpdir(r->tmp, sizeof r->tmp);
     assert_true(r->tmp[0] != '\0');
@@ -289,9 +291,16 @@ static void make_run(run_dir *r)
     free(c);
     snprintf(r->dir, sizeof r->dir, "%s/run <i>&'q", r->tmp);
     cli_result res = cli_run("optimize", r->problem, "-o", r->dir, "--budget",
-                             "120", "--quiet", NULL);
+                             budget, "--quiet", "--algorithm",
+                             algorithm ? algorithm : "sobol", NULL);
     assert_int_equal(res.status, 0);
     cli_free(&res);
+}
+
+/* The small search most tests report: 120 Sobol designs. */
+static void make_run(run_dir *r)
+{
+    make_run_of(r, "120", NULL);
 }
 
 static void report_embeds_the_front_escaped(void **state)
@@ -646,6 +655,346 @@ static void report_names_a_simulate_directory(void **state)
     assert_int_equal(remove_tmpdir(tmp), 0);
 }
 
+/* ------------------------------------------------------------ the store */
+
+/* A search of 5000 Sobol designs, its evaluations.csv kept: more than the
+ * 1,500 feasible designs the cloud draws, so the sample is strided. */
+static int store_setup(void **state)
+{
+    run_dir *r = calloc(1, sizeof *r);
+    if (!r)
+        return -1;
+    make_run_of(r, "5000", NULL);
+    *state = r;
+    return 0;
+}
+
+static int store_teardown(void **state)
+{
+    run_dir *r = *state;
+    int st = remove_tmpdir(r->tmp);
+    free(r);
+    return st;
+}
+
+static unsigned char *read_bin(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    *len = 0;
+    if (!f)
+        return NULL;
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    rewind(f);
+    unsigned char *b = malloc((size_t)n + 1);
+    *len = b ? fread(b, 1, (size_t)n, f) : 0;
+    fclose(f);
+    return b;
+}
+
+static void write_bin(const char *path, const unsigned char *b, size_t len)
+{
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite(b, 1, len, f), len);
+    fclose(f);
+}
+
+static uint32_t le32(const unsigned char *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 |
+           (uint32_t)p[3] << 24;
+}
+
+/* The blocks of a store, read here from the layout store.h documents (a
+ * 40-byte header: "KOS1", type, ..., payload length at byte 8, rows at
+ * 12, first at 16; the payload; an 8-byte checksum), not by its reader. */
+typedef struct blk {
+    size_t off;
+    int type;
+    uint32_t rows;
+    uint32_t first; /* (the low word: these runs are small) */
+} blk;
+
+static size_t blocks_of(const unsigned char *b, size_t len, blk *out,
+                        size_t max)
+{
+    size_t n = 0;
+    for (size_t off = 0; off + 48 <= len && n < max;) {
+        assert_memory_equal(b + off, "KOS1", 4);
+        out[n].off = off;
+        out[n].type = b[off + 4];
+        out[n].rows = le32(b + off + 12);
+        out[n].first = le32(b + off + 16);
+        n++;
+        off += 48 + le32(b + off + 8);
+    }
+    return n;
+}
+
+/* The page's data block of `kneeopt report DIR` (exit status 0), and its
+ * standard error in *err (malloc'd) if not NULL. */
+static char *report_data(const run_dir *r, const char *name, char **err)
+{
+    char out[320];
+    snprintf(out, sizeof out, "%s/%s", r->tmp, name);
+    cli_result res = cli_run("report", r->dir, "-o", out, NULL);
+    if (res.status != 0)
+        fprintf(stderr, "%s", res.err);
+    assert_int_equal(res.status, 0);
+    if (err)
+        *err = strdup(res.err);
+    cli_free(&res);
+    char *html = slurp_file(out);
+    assert_non_null(html);
+    char *data = data_block(html);
+    assert_non_null(data);
+    free(html);
+    return data;
+}
+
+/* The value of key in the data block, as its text (malloc'd). */
+static char *value_of(const char *data, const char *key)
+{
+    size_t b, e;
+    if (ko_jscan_get(data, strlen(data), key, &b, &e) != 0)
+        return NULL;
+    return strndup(data + b, e - b);
+}
+
+/* Row k of a cloud array of arrays of numbers ("[[..],[..]]"): its value
+ * j, NaN if there is none. */
+static double cloud_value(const char *arr, size_t k, int j)
+{
+    const char *s = arr + 1;
+    for (size_t i = 0; i < k && s; i++)
+        s = strchr(s + 1, '[');
+    if (!s || *s != '[')
+        return NAN;
+    s++;
+    for (int i = 0; i < j && s; i++)
+        s = strchr(s, ',') ? strchr(s, ',') + 1 : NULL;
+    return s ? strtod(s, NULL) : NAN;
+}
+
+/* Without evaluations.csv (a budget above 1,000,000 or --no-csv keeps
+ * none) the report reads evaluations.bin, and draws what it drew from the
+ * CSV: the same cloud points, counts and variables (the Sobol designs
+ * made again from their index).  The counts and the sample are also
+ * checked against this test's own reading of evaluations.csv: every row
+ * counted, feasible row k * s drawn as the k-th point, s = ceil(n / 1500). */
+static void report_reads_the_store_as_the_csv(void **state)
+{
+    run_dir *r = *state;
+    char csvp[320], moved[320];
+    snprintf(csvp, sizeof csvp, "%s/evaluations.csv", r->dir);
+    snprintf(moved, sizeof moved, "%s/evaluations.csv.away", r->tmp);
+    char *csv = slurp_file(csvp);
+    assert_non_null(csv);
+    int fcol = csv_column(csv, "feasible"), xcol = csv_column(csv, "hinge.x");
+    assert_true(fcol > 0 && xcol > 0);
+    size_t rows = 0, nfeas = 0, cap = 8192;
+    double *fx = malloc(cap * sizeof *fx); /* hinge.x of the feasible rows */
+    assert_non_null(fx);
+    for (const char *l = strchr(csv, '\n') + 1; *l; l = strchr(l, '\n') + 1) {
+        const char *f = l, *x = NULL;
+        for (int c = 0; c < fcol; c++, f = strchr(f, ',') + 1)
+            if (c == xcol)
+                x = f;
+        rows++;
+        if (*f == '1') {
+            assert_true(nfeas < cap);
+            fx[nfeas++] = strtod(x, NULL);
+        }
+    }
+    assert_int_equal(rows, 5000);
+    assert_true(nfeas > 1500); /* or the sample is not strided */
+    const size_t stride = (nfeas + 1499) / 1500;
+
+    char *a = report_data(r, "a.html", NULL);
+    assert_int_equal(rename(csvp, moved), 0);
+    char *berr = NULL;
+    char *b = report_data(r, "b.html", &berr);
+    assert_int_equal(rename(moved, csvp), 0);
+    assert_null(strstr(berr, "warning")); /* the store is sound */
+    char *sa = value_of(a, "cloud_source"), *sb = value_of(b, "cloud_source");
+    assert_string_equal(sa, "\"evaluations.csv\"");
+    assert_string_equal(sb, "\"evaluations.bin\"");
+    char *ca = value_of(a, "cloud"), *cb = value_of(b, "cloud");
+    assert_non_null(ca);
+    assert_non_null(cb);
+    assert_string_equal(ca, cb); /* points, details, counts: byte for byte */
+    char head[96];
+    snprintf(head, sizeof head,
+             "{\"rows\":5000,\"feasible_rows\":%zu,\"variables\":true,", nfeas);
+    assert_true(strncmp(cb, head, strlen(head)) == 0);
+    char *feas = value_of(cb, "feasible");
+    assert_non_null(feas);
+    size_t drawn = array_len(cb, "feasible");
+    assert_int_equal(drawn, (nfeas + stride - 1) / stride);
+    /* the k-th point is feasible row k * stride (6 significant digits) */
+    for (size_t k = 0; k < drawn; k += drawn / 7) {
+        double want = fx[k * stride], got = cloud_value(feas, k, 0);
+        assert_true(fabs(got - want) <= 1e-5 * fabs(want));
+    }
+    /* the counts per reason sum to the infeasible rows */
+    char *counts = value_of(cb, "counts");
+    assert_non_null(counts);
+    size_t sum = 0;
+    for (const char *c = strchr(counts, ':'); c; c = strchr(c + 1, ':'))
+        sum += strtoul(c + 1, NULL, 10);
+    assert_int_equal(sum, rows - nfeas);
+    free(counts);
+    free(feas);
+    free(ca);
+    free(cb);
+    free(sa);
+    free(sb);
+    free(berr);
+    free(a);
+    free(b);
+    free(fx);
+    free(csv);
+}
+
+/* A damaged store: a damaged block before the end stops the report with
+ * exit 2 naming the file, the block and its byte offset; a last block
+ * cut short (a run killed while writing) is the end of the store, as for
+ * --resume, and the report draws the designs before it and says so; an
+ * empty file, random bytes and a header claiming a huge block are
+ * refused; a store of another run than run.json's is refused. */
+static void report_of_a_damaged_or_torn_store(void **state)
+{
+    run_dir *r = *state;
+    char csvp[320], moved[320], binp[320], runp[320], out[320];
+    snprintf(csvp, sizeof csvp, "%s/evaluations.csv", r->dir);
+    snprintf(moved, sizeof moved, "%s/evaluations.csv.away", r->tmp);
+    snprintf(binp, sizeof binp, "%s/evaluations.bin", r->dir);
+    snprintf(runp, sizeof runp, "%s/run.json", r->dir);
+    snprintf(out, sizeof out, "%s/c.html", r->tmp);
+    assert_int_equal(rename(csvp, moved), 0);
+    size_t len;
+    unsigned char *orig = read_bin(binp, &len), *bad = malloc(len + 1);
+    assert_non_null(orig);
+    assert_non_null(bad);
+    blk bl[256];
+    size_t nb = blocks_of(orig, len, bl, 256);
+    assert_true(nb >= 5 && nb < 256);
+    size_t last = nb - 1, mid = 0;
+    for (size_t k = 2; k < last; k++)
+        if (bl[k].type == 'R' && !mid && bl[k].first > 1000)
+            mid = k;
+    assert_true(mid > 0 && bl[last].type == 'R');
+    char want[400];
+
+    /* a byte of a rows block in the middle */
+    memcpy(bad, orig, len);
+    bad[bl[mid].off + 40 + 5] ^= 0x10;
+    write_bin(binp, bad, len);
+    cli_result res = cli_run("report", r->dir, "-o", out, NULL);
+    assert_int_equal(res.status, 2);
+    snprintf(want, sizeof want, "%s: block %zu (at byte %zu of %zu", binp,
+             mid, bl[mid].off, len);
+    assert_non_null(strstr(res.err, want));
+    cli_free(&res);
+
+    /* the last block cut short: the rows before it are drawn */
+    write_bin(binp, orig, bl[last].off + 45);
+    char *err = NULL;
+    char *data = report_data(r, "c.html", &err);
+    snprintf(want, sizeof want, "cut short at byte %zu", bl[last].off);
+    assert_non_null(strstr(err, want));
+    char *cl = value_of(data, "cloud");
+    char head[64];
+    snprintf(head, sizeof head, "{\"rows\":%u,", (unsigned)bl[last].first);
+    assert_true(strncmp(cl, head, strlen(head)) == 0);
+    free(cl);
+    free(data);
+    free(err);
+
+    /* empty, random bytes, a huge block length (its header's checksum
+     * made right, so that the length itself is what is refused) */
+    write_bin(binp, orig, 0);
+    res = cli_run("report", r->dir, "-o", out, NULL);
+    assert_int_equal(res.status, 2);
+    assert_non_null(strstr(res.err, "evaluations.bin: empty"));
+    cli_free(&res);
+    uint64_t x = 88172645463325252ULL; /* xorshift64 */
+    for (size_t i = 0; i < len; i++) {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        bad[i] = (unsigned char)x;
+    }
+    write_bin(binp, bad, len);
+    res = cli_run("report", r->dir, "-o", out, NULL);
+    assert_int_equal(res.status, 2);
+    assert_non_null(strstr(res.err, "block 0 (at byte 0 of"));
+    cli_free(&res);
+    memcpy(bad, orig, len);
+    unsigned char *h = bad + bl[mid].off;
+    const uint32_t huge = KO_STORE_MAX_PAYLOAD + 1;
+    for (int i = 0; i < 4; i++)
+        h[8 + i] = (unsigned char)(huge >> (8 * i));
+    uint64_t sum = ko_store_checksum(h, 32);
+    for (int i = 0; i < 8; i++)
+        h[32 + i] = (unsigned char)(sum >> (8 * i));
+    write_bin(binp, bad, len);
+    res = cli_run("report", r->dir, "-o", out, NULL);
+    assert_int_equal(res.status, 2);
+    snprintf(want, sizeof want, "block %zu (at byte %zu of %zu", mid,
+             bl[mid].off, len);
+    assert_non_null(strstr(res.err, want));
+    assert_non_null(strstr(res.err, "unknown type or size"));
+    cli_free(&res);
+    write_bin(binp, orig, len);
+
+    /* run.json of another run (another seed) beside this store */
+    char *run = slurp_file(runp);
+    assert_non_null(run);
+    char *seed = strstr(run, "\"seed\": 1,");
+    assert_non_null(seed);
+    char *other = strdup(run);
+    other[seed - run + 8] = '7';
+    write_file(runp, other);
+    res = cli_run("report", r->dir, "-o", out, NULL);
+    assert_int_equal(res.status, 2);
+    assert_non_null(strstr(res.err, "is not of the run run.json describes: "
+                                    "its seed is 1, run.json's 7"));
+    cli_free(&res);
+    write_file(runp, run);
+    free(other);
+    free(run);
+    assert_int_equal(rename(moved, csvp), 0);
+    free(bad);
+    free(orig);
+}
+
+/* An optimizer's rows keep their design vectors (it cannot make them
+ * again): the store's cloud is the CSV's too. */
+static void report_reads_an_optimizers_store(void **state)
+{
+    (void)state;
+    run_dir r;
+    make_run_of(&r, "300", "nlopt:cobyla");
+    char csvp[320];
+    snprintf(csvp, sizeof csvp, "%s/evaluations.csv", r.dir);
+    char *a = report_data(&r, "a.html", NULL);
+    assert_int_equal(unlink(csvp), 0);
+    char *b = report_data(&r, "b.html", NULL);
+    char *ca = value_of(a, "cloud"), *cb = value_of(b, "cloud");
+    assert_non_null(ca);
+    assert_non_null(cb);
+    assert_string_equal(ca, cb);
+    assert_true(strncmp(cb, "{\"rows\":300,", 12) == 0);
+    assert_non_null(strstr(cb, "\"variables\":true"));
+    free(ca);
+    free(cb);
+    free(a);
+    free(b);
+    assert_int_equal(remove_tmpdir(r.tmp), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -658,6 +1007,13 @@ int main(void)
         cmocka_unit_test(animate_draws_the_design_set),
         cmocka_unit_test(animate_reads_set_as_sweep_does),
         cmocka_unit_test(report_names_a_simulate_directory),
+        cmocka_unit_test(report_reads_an_optimizers_store),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    const struct CMUnitTest store_tests[] = {
+        cmocka_unit_test(report_reads_the_store_as_the_csv),
+        cmocka_unit_test(report_of_a_damaged_or_torn_store),
+    };
+    int failed = cmocka_run_group_tests(tests, NULL, NULL);
+    return failed + cmocka_run_group_tests_name("store", store_tests,
+                                                store_setup, store_teardown);
 }
