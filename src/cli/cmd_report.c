@@ -166,10 +166,12 @@ int ko_cmd_report(int argc, char *const *argv, FILE *out, FILE *err)
         if (!c.quiet)
             fprintf(err,
                     "kneeopt: wrote %s (%.0f kB; %zu %s, %zu other "
-                    "evaluations drawn, %zu designs swept again) in %.2f s\n",
+                    "evaluations drawn%s%s, %zu designs swept again) in "
+                    "%.2f s\n",
                     output, info.bytes / 1024.0, info.designs,
                     kind == KO_REPORT_SEARCH ? "Pareto designs" : "cases",
-                    info.cloud, info.recomputed, dt);
+                    info.cloud, info.cloud_from[0] ? " from " : "",
+                    info.cloud_from, info.recomputed, dt);
         rc = KO_EXIT_OK;
     }
     free(deflt);

@@ -1138,6 +1138,8 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
             }
         fputs("}}", f);
         info->cloud = cl.nf + cl.ni;
+        snprintf(info->cloud_from, sizeof info->cloud_from, "%s",
+                 cloud_from + strlen(dir) + 1);
     } else {
         fputs("null", f);
     }

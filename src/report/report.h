@@ -33,6 +33,7 @@ int ko_report_dir_kind(const char *dir);
 typedef struct ko_report_info {
     size_t designs;   /* designs drawn (front, or cases of a study) */
     size_t cloud;     /* other evaluations drawn (a sample) */
+    char cloud_from[32]; /* the file they came from ("evaluations.bin"), or "" */
     size_t recomputed;/* designs swept again for curves and animation */
     long bytes;       /* size of the HTML file */
     char note[512];   /* a warning for the user, or "" */

@@ -60,6 +60,13 @@ const studyDir = path.join(src, 'results/thesis_hinge_ap');
 execFileSync(exe, ['report', studyDir, '-o', studyReport, '--quiet'], { env, stdio: 'inherit' });
 const studyCases = fs.readFileSync(path.join(studyDir, 'summary.csv'), 'utf8').trim().split('\n').length - 1;
 const rows = fs.readFileSync(path.join(run, 'pareto.csv'), 'utf8').trim().split('\n').length - 1;
+// the same run without evaluations.csv (as a budget above 1,000,000 or
+// --no-csv leaves it): its report reads evaluations.bin
+const runBin = path.join(work, 'search_bin');
+fs.cpSync(run, runBin, { recursive: true });
+fs.rmSync(path.join(runBin, 'evaluations.csv'));
+const reportBin = path.join(work, 'report_bin.html');
+execFileSync(exe, ['report', runBin, '-o', reportBin, '--quiet'], { env, stdio: 'inherit' });
 
 const shots = [work];
 if (process.env.KNEEOPT_SCREENSHOTS) shots.push(process.env.KNEEOPT_SCREENSHOTS);
@@ -124,6 +131,27 @@ try {
     'the selected design\'s label names it');
   check(await page.locator('#curve-0-ref').count() === 1, 'the nominal\'s curve is drawn beside it');
   await shot(page, 'report.png', { fullPage: true });
+
+  // the report read from evaluations.bin draws the same cloud, names its
+  // source, and its points show their variables (made again from their
+  // Sobol index) and, for an infeasible one, its reason and detail
+  {
+    const pb = await open(reportBin, { width: 1440, height: 1000 });
+    for (const cls of ['circle.cloud-pt', 'path.inf-pt']) {
+      const a = await page.locator(cls).count(), b = await pb.locator(cls).count();
+      check(a > 0 && a === b, `${cls}: ${b} points from evaluations.bin, ${a} from evaluations.csv`);
+    }
+    check(await pb.getByText(/drawn, from evaluations\.bin\)/).count() === 1,
+      'the legend names evaluations.bin');
+    await pb.locator('circle.cloud-pt').first().dispatchEvent('mousemove');
+    let t = await pb.locator('#tip').textContent();
+    check(/hinge\.x = /.test(t) && /ma_eff_mean = /.test(t), 'a point of the store shows its variables and objectives');
+    await pb.locator('path.inf-pt').first().dispatchEvent('mousemove');
+    t = await pb.locator('#tip').textContent();
+    check(/^infeasible: \w+ \(.+\)/.test(t) && /hinge\.x = /.test(t),
+      `an infeasible point shows its reason and detail (${t.split('\n')[0].slice(0, 80)})`);
+    await pb.close();
+  }
 
   // drag the animation's slider: the drawn patella moves
   async function dragCheck(p, label) {
