@@ -138,7 +138,7 @@ typedef struct store_read {
     int have_budget;
     /* the designs made again (rows that keep none), or NULL */
     ko_sampler *sampler;
-    int regen; /* 1: rows keep no design; made again from their index */
+    int regen;         /* 1: rows keep no design; made again from their index */
     long long torn_at; /* a block cut short there, or -1 */
     uint64_t rows;     /* rows read */
     char *note;
@@ -231,7 +231,7 @@ static int make_sampler(store_read *s)
     }
     /* a grid's levels and a Latin hypercube's strata depend on the budget,
      * which the fingerprint then holds; Sobol point i does not */
-    uint64_t budget = s->have_budget ? s->budget
+    uint64_t budget = s->have_budget             ? s->budget
                       : s->run->budget > s->rows ? s->run->budget
                                                  : s->rows;
     if (budget < 1)
@@ -252,9 +252,10 @@ static int row_error(store_read *s, const ko_store_block *b, uint64_t idx,
 {
     char mine[32];
     snprintf(mine, sizeof mine, "%016llx", s->p->hash);
-    snprintf(s->err, s->errlen, "%s: block %llu (at byte %lld), design %llu: %s%s",
-             s->path, (unsigned long long)b->number, b->offset,
-             (unsigned long long)idx, why,
+    snprintf(s->err, s->errlen,
+             "%s: block %llu (at byte %lld), design %llu: %s%s", s->path,
+             (unsigned long long)b->number, b->offset, (unsigned long long)idx,
+             why,
              s->run->hash && strcmp(s->run->hash, mine)
                  ? " (the problem file has changed since the run: give the "
                    "run's with --problem)"
@@ -300,7 +301,7 @@ static int store_pass(store_read *s)
         }
         if (got < 0) {
             snprintf(s->err, s->errlen, "%s", msg);
-            st = got == KO_ERR_INPUT ? KO_ERR_INPUT
+            st = got == KO_ERR_INPUT   ? KO_ERR_INPUT
                  : got == KO_ERR_NOMEM ? KO_ERR_NOMEM
                                        : KO_ERR_IO;
             break;
@@ -335,8 +336,7 @@ static int store_pass(store_read *s)
                          "%s: block %llu (at byte %lld) is damaged: it holds "
                          "designs from %llu; expected %llu",
                          s->path, (unsigned long long)b.number, b.offset,
-                         (unsigned long long)b.first,
-                         (unsigned long long)next);
+                         (unsigned long long)b.first, (unsigned long long)next);
                 st = KO_ERR_INPUT;
                 break;
             }
@@ -351,9 +351,9 @@ static int store_pass(store_read *s)
                 int finite = 1;
                 for (int j = 0; j < s->L.nobj; j++)
                     finite &= isfinite(e.obj[j]) != 0;
-                double *row = ko_cloud_row(c, e.feasible, e.reason, finite,
-                                           s->L.designs ? v : NULL, e.obj,
-                                           e.detail, &st);
+                double *row =
+                    ko_cloud_row(c, e.feasible, e.reason, finite,
+                                 s->L.designs ? v : NULL, e.obj, e.detail, &st);
                 if (row && s->sampler &&
                     ko_prop_sampler_design(s->sampler, s->p->design, next,
                                            row) != KO_OK) {
