@@ -377,6 +377,15 @@ static void a_night_takes_at_most_50_bytes_a_design(void **state)
     assert_int_equal(r.status, 0);
     cli_free(&r);
     assert_int_equal(file_size(d, "evaluations.csv"), -1);
+    /* and the summary of the infeasible designs sends the reader to what
+     * exists (the report), not to the evaluations.csv it did not write */
+    r = cli_run("optimize", DESIGN, "-o", d, "--no-curves", "--budget",
+                "12000", "--threads", "2", "--resume", "--no-csv", NULL);
+    assert_int_equal(r.status, 0);
+    assert_non_null(strstr(r.err, " infeasible: "));
+    assert_non_null(strstr(r.err, "shows them"));
+    assert_null(strstr(r.err, "columns of"));
+    cli_free(&r);
 }
 
 /* --resume keeps the evaluations.csv a run left only while it is still

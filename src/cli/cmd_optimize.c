@@ -408,10 +408,17 @@ static int optimize(int argc, char *const *argv, FILE *out, FILE *err,
                         (unsigned long long)res.infeasible[best],
                         ko_dreason_token(best));
             }
-            fprintf(err,
-                    " (the `reason` and `detail` columns of "
-                    "%s/evaluations.csv)\n",
-                    dir);
+            if (res.csv)
+                fprintf(err,
+                        " (the `reason` and `detail` columns of "
+                        "%s/evaluations.csv)\n",
+                        dir);
+            else
+                fprintf(err,
+                        " (`kneeopt report %s` shows them; `--resume --csv` "
+                        "writes evaluations.csv with its `reason` and "
+                        "`detail` columns)\n",
+                        dir);
         }
         if (res.interrupted) {
             /* pasteable: every option the run's fingerprint checks, with
