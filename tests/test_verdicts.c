@@ -322,6 +322,113 @@ static void a_fold_crossed_in_one_step_is_found(void **state)
     assert_true(fabs(at[1] - at[2]) < 1e-3);
 }
 
+/* A sweep of design v of hinge_design.yaml from the warm start, over
+ * 0 .. 90 deg in steps of `step`: frames into fr (caller's, n of them),
+ * totals into *st. */
+static void sweep_design(const double *v, double step, size_t n, ko_frame *fr,
+                         ko_sweep_stats *st)
+{
+    ko_problem *p = NULL;
+    char err[512];
+    assert_int_equal(ko_problem_load(DESIGN, NULL, 0, &p, err, sizeof err),
+                     KO_OK);
+    assert_int_equal(ko_design_prepare(p, NULL, err, sizeof err), KO_OK);
+    ko_model *m = NULL;
+    double fq;
+    assert_int_equal(ko_design_model(p, v, &m, &fq, err, sizeof err), KO_OK);
+    double *th = malloc(n * sizeof *th);
+    assert_non_null(th);
+    for (size_t k = 0; k < n; k++)
+        th[k] = step * (double)k;
+    ko_solver_opts so = p->solver;
+    so.stop_on_failure = 1; /* as a design's evaluation sweeps */
+    assert_int_equal(ko_sweep_run(m, th, NULL, fq, n, p->design->x0_warm,
+                                  p->weights, &so, fr, st),
+                     KO_OK);
+    free(th);
+    ko_model_destroy(m);
+    ko_problem_destroy(p);
+}
+
+/* Sobol design 1 of the search (seed 1), feasible: its 0.2 deg sweep
+ * raises off-branch alarms where an unknown's change grows quickly (a
+ * force near its turning point) but no fold is near.  Every alarm must
+ * be answered by the midpoint check alone (one Newton solve and one
+ * slope, about two frames' work): no arclength follow (some 40 frames'
+ * work each).  That the alarms were false is shown
+ * independently: a sweep in steps of a tenth (0.02 deg) has no fold and
+ * meets the 0.2 deg frames at the same roots (1e-6 relative, the
+ * sweep's own test of "the same root"; Newton's tolerance puts both
+ * within about 1e-9). */
+static void a_false_alarm_is_confirmed_without_a_follow(void **state)
+{
+    (void)state;
+    static const double v[5] = {3.2739111863076689, 6.0669217463582754,
+                                6.7726845639292144, -0.069456279911100871,
+                                -0.050123252533376218};
+    enum { N = 451, R = 10 };
+    ko_frame *coarse = calloc(N, sizeof *coarse);
+    ko_frame *fine = calloc((N - 1) * R + 1, sizeof *fine);
+    assert_non_null(coarse);
+    assert_non_null(fine);
+    ko_sweep_stats st, sf;
+    sweep_design(v, 0.2, N, coarse, &st);
+    fprintf(stderr, "0.2 deg: %d alarms, %d confirmed, %d follows\n",
+            st.alarms, st.confirmed, st.follows);
+    assert_int_equal(st.nconverged, N);
+    assert_true(st.alarms >= 1);
+    assert_int_equal(st.confirmed, st.alarms);
+    assert_int_equal(st.follows, 0);
+    assert_int_equal(st.folds, 0);
+    sweep_design(v, 0.2 / R, (N - 1) * R + 1, fine, &sf);
+    assert_int_equal(sf.nconverged, (N - 1) * R + 1);
+    assert_int_equal(sf.folds, 0);
+    for (size_t k = 0; k < N; k++)
+        for (int i = 0; i < 7; i++)
+            assert_true(fabs(coarse[k].x[i] - fine[k * R].x[i]) <=
+                        1e-6 * (1.0 + fabs(fine[k * R].x[i])));
+    free(coarse);
+    free(fine);
+}
+
+/* The design of a_fold_crossed_in_one_step_is_found, whose 0.2 deg
+ * Newton step from 11.2 to 11.4 deg converges across the fold onto
+ * another branch: the midpoint check must not confirm that root.  The
+ * fold is found through the off-branch alarm and a follow, at 0.2 deg and
+ * at 2 deg (the midpoint 1 deg from either frame), at the angle a 0.01
+ * deg sweep gives it (11.2-11.4 deg, to 1e-3 deg). */
+static void a_fold_between_two_frames_is_not_confirmed(void **state)
+{
+    (void)state;
+    static const double v[5] = {3.251450248807669, 5.688992058858275,
+                                7.049540032679214, -0.07992502991110087,
+                                -0.05402950253337622};
+    static const double steps[3] = {0.2, 2.0, 0.01};
+    double at[3];
+    for (int pass = 0; pass < 3; pass++) {
+        const size_t n = (size_t)lround(90.0 / steps[pass]) + 1;
+        ko_frame *fr = calloc(n, sizeof *fr);
+        assert_non_null(fr);
+        ko_sweep_stats st;
+        sweep_design(v, steps[pass], n, fr, &st);
+        fprintf(stderr, "%g deg: %d alarms, %d confirmed, %d follows, fold %.6f\n",
+                steps[pass], st.alarms, st.confirmed, st.follows,
+                st.first_fold);
+        assert_int_equal(st.folds, 1);
+        assert_true(st.follows >= 1);
+        at[pass] = st.first_fold;
+        if (pass < 2) {
+            /* found by the alarm at the frame past it */
+            assert_true(st.alarms > st.confirmed);
+            assert_true(fr[st.first_failed].reason == KO_REASON_FOLD);
+        }
+        free(fr);
+    }
+    assert_true(at[2] > 11.2 && at[2] < 11.4);
+    assert_true(fabs(at[0] - at[2]) < 1e-3);
+    assert_true(fabs(at[1] - at[2]) < 1e-3);
+}
+
 /* The overlap check on the thesis implant: a solved state touches at the
  * contact point only (overlap 0 at every 5th frame); pushed by delta
  * into the femur along the femoral normal at the contact point, the
@@ -486,6 +593,8 @@ int main(void)
         cmocka_unit_test(a_fold_is_named_with_its_angle),
         cmocka_unit_test(an_allowed_fold_jumps_to_the_other_branch),
         cmocka_unit_test(a_fold_crossed_in_one_step_is_found),
+        cmocka_unit_test(a_false_alarm_is_confirmed_without_a_follow),
+        cmocka_unit_test(a_fold_between_two_frames_is_not_confirmed),
         cmocka_unit_test(overlap_is_zero_at_contact_and_delta_when_pushed),
         cmocka_unit_test(hinged_geometry_is_independent_of_the_load),
         cmocka_unit_test(natural_geometry_is_independent_of_the_load),

@@ -118,6 +118,11 @@ typedef struct ko_sweep_stats {
     int assembly_lm;     /* 1 if the first frame needed LM */
     int folds;           /* folds met (each named in a frame's reason) */
     double first_fold;   /* flexion angle of the first (deg), or NaN */
+    int alarms;          /* converged frames the off-branch check doubted */
+    int confirmed;       /* ... of them confirmed by one Newton solve at
+                            the step's midpoint, without a branch follow */
+    int follows;         /* arclength branch follows run (for the other
+                            alarms, and where shorter steps failed) */
 } ko_sweep_stats;
 
 /*

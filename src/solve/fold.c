@@ -298,6 +298,32 @@ static int follow(const ko_model *m, double th0, double fq0, double th1,
     return KO_FOLLOW_LOST;
 }
 
+int ko_branch_slope(const ko_model *m, double th, double fq, double dth,
+                    double dfq, const double *x, const double *w, double *dx)
+{
+    const int n = m->cls->nx;
+    long nfev = 0;
+    branch b = {m, th, fq, dth, dfq, w, NULL, NULL, n, {0}, &nfev};
+    double J[KO_MAX_X * KO_MAX_X], g[KO_MAX_X], gp[KO_MAX_X], gm[KO_MAX_X];
+    double dinv[KO_MAX_X], amax = 0.0;
+    int piv[KO_MAX_X];
+    const double h = 1e-6; /* as the follow's g_lambda */
+    if (gres(&b, x, 0.0, g, J) != 0 || gres(&b, x, h, gp, NULL) != 0 ||
+        gres(&b, x, -h, gm, NULL) != 0)
+        return -1;
+    for (int k = 0; k < n * n; k++)
+        amax = fmax(amax, fabs(J[k]));
+    if (lu_factor(n, J, piv, dinv, amax))
+        return -1;
+    for (int i = 0; i < n; i++)
+        dx[i] = -(gp[i] - gm[i]) / (2.0 * h);
+    lu_apply(n, J, piv, dinv, dx);
+    for (int i = 0; i < n; i++)
+        if (!isfinite(dx[i]))
+            return -1;
+    return (int)nfev;
+}
+
 int ko_lattice_guess(const ko_model *m, int j, const double *base,
                      const double *lb, const double *ub, double *x)
 {

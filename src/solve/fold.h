@@ -11,7 +11,9 @@ enum {
     KO_FOLLOW_LOST = 0,    /* the branch could not be followed (it left the
                               box, or the work bound was reached) */
     KO_FOLLOW_REACHED = 1, /* the branch reaches the target frame */
-    KO_FOLLOW_FOLD = 2     /* the branch turns back before it */
+    KO_FOLLOW_FOLD = 2,    /* the branch turns back before it */
+    KO_FOLLOW_CONFIRMED = 3 /* not followed: the sweep's midpoint check
+                               (sweep.c) confirmed the root as it stands */
 };
 
 /*
@@ -28,6 +30,14 @@ int ko_branch_follow(const ko_model *m, double th0, double fq0, double th1,
                      const double *lb, const double *ub,
                      const ko_solver_opts *opts, double *x,
                      ko_solve_info *info, double *theta_fold);
+
+/* The branch's slope at its point x at (th, fq): dx = dx/dlambda with
+ * theta = th + lambda dth and fq = fq + lambda dfq, from
+ * J_x dx = -G_lambda (G_lambda by a central difference, 1e-6 in lambda;
+ * the weights w cancel).  Returns the residual evaluations it made (3),
+ * or -1 where the model is undefined or J_x singular. */
+int ko_branch_slope(const ko_model *m, double th, double fq, double dth,
+                    double dfq, const double *x, const double *w, double *dx);
 
 /* Guess j (0, 1, ...) of a deterministic multistart: base with each
  * contact unknown (one bounded by the ends of a surface) moved to a point

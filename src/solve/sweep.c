@@ -158,6 +158,75 @@ static int off_branch(int nx, const history *h, double theta,
     return 0;
 }
 
+/* The first, cheap answer to an alarm of off_branch at frame (th, f),
+ * solved at x: is the root on the branch of the history's newest state b
+ * after all?  Newton solves the midpoint of the step from the branch's
+ * own prediction there (the history's, which knows nothing of x), and
+ * the three states must lie on one smooth curve.  In every unknown:
+ *  - the midpoint lies within 1/16 of the step's change d = x - b of the
+ *    chord's middle (b + x) / 2, beyond twice what the history's own
+ *    curvature puts there (a smooth curve's midpoint is x'' h^2 / 8 off
+ *    its chord), and
+ *  - the branch's slope at the midpoint, times the step, is d within a
+ *    quarter of d (exact for a parabola: a force at its turning point,
+ *    where the change from step to step grows fastest, passes),
+ * each beyond a floor of 1e-7 (1 + |x|).  When both hold, the root stands
+ * (returns 1) and the arclength follow is not run; else (0) the follow
+ * decides, as it did for every alarm before.  A fold between b and the
+ * frame breaks one of them: Newton reached the frame across it, on
+ * another branch, so one half of the step carries the jump and the
+ * midpoint lies far off the chord; or the midpoint lies just before the
+ * fold, where the branch is steep and its slope far above the chord's.
+ * Either test alone misses folds that the follow finds (the chord test
+ * at 1/8 without the slope: 2-3 in 20,000 designs of
+ * problems/hinge_design.yaml, the slope test alone 3 in 4,096; both, the
+ * chord at 1/4: 8 in 20,000; at 1/8 and 1/16 none, docs/verdicts.md).
+ * Counts the residual evaluations in *nfev.  < 0: a fatal error. */
+static int confirm_at_midpoint(const ko_model *m, const history *h, double th,
+                               double f, const double *w, const double *lb,
+                               const double *ub, const ko_solver_opts *opts,
+                               const double *x, long *nfev)
+{
+    const int nx = m->cls->nx;
+    const state *b = &HS(h)[h->n - 1];
+    const double tm = b->theta + 0.5 * (th - b->theta);
+    const double fm = b->fq + 0.5 * (f - b->fq);
+    double xm[KO_MAX_X], sl[KO_MAX_X];
+    ko_solve_info mi;
+    predict(nx, h, tm, lb, ub, xm);
+    int rc = ko_newton_solve(m, tm, fm, w, lb, ub, xm, opts, &mi);
+    if (rc < 0)
+        return rc;
+    *nfev += mi.nfev;
+    if (!mi.converged)
+        return 0;
+    /* the slope in lambda, theta = b + lambda (th - b): times the step */
+    int ne = ko_branch_slope(m, tm, fm, th - b->theta, f - b->fq, xm, w, sl);
+    if (ne < 0)
+        return 0;
+    *nfev += ne;
+    /* the history's second difference over its last two steps h0
+     * estimates x'' h0^2: scaled to this step's (h / h0)^2 / 8 */
+    const state *a = h->n >= 3 ? &HS(h)[h->n - 2] : NULL;
+    const state *aa = h->n >= 3 ? &HS(h)[h->n - 3] : NULL;
+    double cs = 0.0;
+    if (a && b->theta != a->theta) {
+        const double q = (th - b->theta) / (b->theta - a->theta);
+        cs = q * q / 8.0;
+    }
+    for (int i = 0; i < nx; i++) {
+        const double d = x[i] - b->x[i], fl = 1e-7 * (1.0 + fabs(x[i]));
+        const double dev = fabs(xm[i] - 0.5 * (b->x[i] + x[i]));
+        const double curv =
+            a ? cs * fabs(b->x[i] - 2.0 * a->x[i] + aa->x[i]) : 0.0;
+        if (!(dev <= 0.0625 * fabs(d) + 2.0 * curv + fl))
+            return 0;
+        if (!(fabs(sl[i] - d) <= 0.25 * fabs(d) + fl))
+            return 0;
+    }
+    return 1;
+}
+
 void ko_frame_unsolved(ko_frame *fr, double theta, double fq, int reason,
                        double residual, int iterations)
 {
@@ -420,11 +489,23 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                 const state *e = &HS(&hist)[hist.n - 1];
                 double xf[KO_MAX_X], thf = NAN;
                 ko_solve_info fi;
-                rc = ko_branch_follow(m, e->theta, e->fq, th, f, e->x, w, lb,
-                                      ub, &opts, xf, &fi, &thf);
+                st.alarms++;
+                rc = confirm_at_midpoint(m, &hist, th, f, w, lb, ub, &opts, x,
+                                         &st.nfev);
                 if (rc < 0)
                     return abort_sweep(rc, frames, theta, fq, fq0, k, n);
-                st.nfev += fi.nfev;
+                if (rc == 1) {
+                    /* the root stands, as after a follow that confirms it */
+                    st.confirmed++;
+                    rc = KO_FOLLOW_CONFIRMED;
+                } else {
+                    st.follows++;
+                    rc = ko_branch_follow(m, e->theta, e->fq, th, f, e->x, w,
+                                          lb, ub, &opts, xf, &fi, &thf);
+                    if (rc < 0)
+                        return abort_sweep(rc, frames, theta, fq, fq0, k, n);
+                    st.nfev += fi.nfev;
+                }
                 int same = rc == KO_FOLLOW_REACHED;
                 for (int i = 0; same && i < nx; i++)
                     same = fabs(xf[i] - x[i]) <= 1e-6 * (1.0 + fabs(x[i]));
@@ -485,6 +566,8 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                         const state *e = &HS(&hh)[hh.n - 1];
                         double xf[KO_MAX_X], thf = NAN;
                         ko_solve_info fi;
+                        st.alarms++;
+                        st.follows++;
                         rc = ko_branch_follow(m, e->theta, e->fq, t1, f1, e->x,
                                               w, lb, ub, &opts, xf, &fi, &thf);
                         if (rc < 0)
@@ -532,6 +615,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
                     double xf[KO_MAX_X], thf = sub_fold;
                     ko_solve_info fi;
                     memset(&fi, 0, sizeof fi);
+                    st.follows += isnan(sub_fold);
                     rc =
                         !isnan(sub_fold)
                             ? KO_FOLLOW_FOLD
