@@ -970,6 +970,58 @@ static void report_of_a_damaged_or_torn_store(void **state)
     free(orig);
 }
 
+/* A sampler's designs are made again from the bounds of the problem
+ * file: given one whose bounds have changed since the run (hinge.x's
+ * interval moved), they would not be the designs evaluated.  They are
+ * checked against pareto.csv's (its index and full-precision values):
+ * here they differ, so the cloud is drawn with its objectives only and
+ * the warning names the design and the variable that differ, where
+ * before the report drew every point at a hinge.x the run never tried. */
+static void report_of_a_store_with_changed_bounds(void **state)
+{
+    run_dir *r = *state;
+    char csvp[320], moved[320], prob[320], out[320];
+    snprintf(csvp, sizeof csvp, "%s/evaluations.csv", r->dir);
+    snprintf(moved, sizeof moved, "%s/evaluations.csv.away", r->tmp);
+    snprintf(prob, sizeof prob, "%s/moved_bounds.yaml", r->tmp);
+    snprintf(out, sizeof out, "%s/d.html", r->tmp);
+    char *text = slurp_file(r->problem);
+    assert_non_null(text);
+    const char *key = "    - {key: hinge.x, lower: 2.95, upper: 3.95}";
+    assert_non_null(strstr(text, key)); /* the shipped bounds */
+    int line;
+    char *moved_text =
+        edit_line(text, key, "    - {key: hinge.x, lower: 3.0, upper: 3.5}",
+                  &line);
+    assert_true(line > 0);
+    write_file(prob, moved_text);
+    assert_int_equal(rename(csvp, moved), 0);
+    cli_result res = cli_run("report", r->dir, "--problem", prob, "-o", out,
+                             NULL);
+    assert_int_equal(rename(moved, csvp), 0);
+    if (res.status != 0)
+        fprintf(stderr, "%s", res.err);
+    assert_int_equal(res.status, 0);
+    assert_non_null(strstr(res.err, "they are not the run's (design "));
+    assert_non_null(strstr(res.err, "has hinge.x = "));
+    assert_non_null(strstr(res.err, "objectives only"));
+    cli_free(&res);
+    char *html = slurp_file(out);
+    assert_non_null(html);
+    char *data = data_block(html);
+    assert_non_null(data);
+    char *cl = value_of(data, "cloud");
+    assert_non_null(cl);
+    assert_true(strncmp(cl, "{\"rows\":5000,", 13) == 0);
+    assert_non_null(strstr(cl, "\"variables\":false"));
+    assert_non_null(strstr(cl, "\"feasible\":[[null,null,null,null,null,"));
+    free(cl);
+    free(data);
+    free(html);
+    free(moved_text);
+    free(text);
+}
+
 /* An optimizer's rows keep their design vectors (it cannot make them
  * again): the store's cloud is the CSV's too. */
 static void report_reads_an_optimizers_store(void **state)
@@ -1012,6 +1064,7 @@ int main(void)
     const struct CMUnitTest store_tests[] = {
         cmocka_unit_test(report_reads_the_store_as_the_csv),
         cmocka_unit_test(report_of_a_damaged_or_torn_store),
+        cmocka_unit_test(report_of_a_store_with_changed_bounds),
     };
     int failed = cmocka_run_group_tests(tests, NULL, NULL);
     return failed + cmocka_run_group_tests_name("store", store_tests,

@@ -139,6 +139,8 @@ typedef struct store_read {
     /* the designs made again (rows that keep none), or NULL */
     ko_sampler *sampler;
     int regen;         /* 1: rows keep no design; made again from their index */
+    int changed;       /* 1: the problem's hash is not the store's */
+    char hash[64];     /* the store's problem_hash */
     long long torn_at; /* a block cut short there, or -1 */
     uint64_t rows;     /* rows read */
     char *note;
@@ -169,10 +171,12 @@ static int check_fingerprint(store_read *s, const ko_store_block *b)
     s->seed = strtoull(val, NULL, 10);
     s->have_budget = fp_value(fp, "budget", val, sizeof val) == 0;
     s->budget = s->have_budget ? strtoull(val, NULL, 10) : 0;
-    char nv[32] = "", no[32] = "", hash[64] = "";
+    char nv[32] = "", no[32] = "", *hash = s->hash, mine[32];
     fp_value(fp, "nvars", nv, sizeof nv);
     fp_value(fp, "nobj", no, sizeof no);
-    fp_value(fp, "problem_hash", hash, sizeof hash);
+    fp_value(fp, "problem_hash", hash, sizeof s->hash);
+    snprintf(mine, sizeof mine, "%016llx", s->p->hash);
+    s->changed = strcmp(hash, mine) != 0;
     if (atoi(nv) != d->nvars || atoi(no) != d->nobj) {
         snprintf(s->err, s->errlen,
                  "%s: written for a problem of %s design variables and %s "
@@ -243,6 +247,46 @@ static int make_sampler(store_read *s)
                  "drawn from",
                  s->path, name, (unsigned long long)budget);
         return KO_ERR_INPUT;
+    }
+    /* the designs are points of the bounds: with the problem file changed
+     * since the run (its bounds, perhaps) they would not be the designs
+     * evaluated, so they are checked against the ones pareto.csv gives,
+     * and none are shown rather than wrong ones */
+    const ko_design_def *d = s->p->design;
+    const ko_cloud_run *r = s->run;
+    char why[600] = "";
+    size_t checked = 0;
+    for (size_t k = 0; k < r->ncheck && !why[0]; k++) {
+        double v[KO_MAX_DVARS];
+        const double *want = r->check_v + k * (size_t)d->nvars;
+        if (r->check_index[k] < 0 || (uint64_t)r->check_index[k] >= s->rows ||
+            ko_prop_sampler_design(s->sampler, d, (uint64_t)r->check_index[k],
+                                   v) != KO_OK)
+            continue;
+        checked++;
+        for (int j = 0; j < d->nvars && !why[0]; j++)
+            if (!(fabs(v[j] - want[j]) <=
+                  1e-12 * fmax(1.0, fabs(want[j])))) /* %.17g round trip */
+                snprintf(why, sizeof why,
+                         "design %lld made again from its index has %s = "
+                         "%.17g, pareto.csv's %.17g",
+                         r->check_index[k], d->vars[j].key, v[j], want[j]);
+    }
+    if (!why[0] && !checked && s->changed)
+        snprintf(why, sizeof why,
+                 "no design of pareto.csv to check them against, and the "
+                 "problem's hash %016llx is not the store's %s",
+                 s->p->hash, s->hash);
+    if (why[0]) {
+        s->c->variables = 0;
+        ko_sampler_destroy(s->sampler);
+        s->sampler = NULL;
+        snprintf(s->note, s->notelen,
+                 "%s keeps no design variables, and made again from %s they "
+                 "are not the run's (%s: its bounds have changed since the "
+                 "run?): the other evaluations are drawn with their "
+                 "objectives only",
+                 s->path, s->p->path, why);
     }
     return KO_OK;
 }
@@ -421,11 +465,13 @@ int ko_cloud_from_store(const char *path, const ko_problem *p,
                  path);
         st = KO_ERR_INPUT;
     }
-    if (st == KO_OK && s.torn_at >= 0 && !note[0])
-        snprintf(note, notelen,
-                 "%s ends in a block cut short at byte %lld (a run stopped "
+    size_t nl = note ? strlen(note) : 0;
+    if (st == KO_OK && s.torn_at >= 0 && nl + 1 < notelen)
+        snprintf(note + nl, notelen - nl,
+                 "%s%s ends in a block cut short at byte %lld (a run stopped "
                  "while writing it): the %llu designs before it are drawn",
-                 path, s.torn_at, (unsigned long long)s.rows);
+                 nl ? "; " : "", path, s.torn_at,
+                 (unsigned long long)s.rows);
     ko_sampler_destroy(s.sampler);
     return st;
 }

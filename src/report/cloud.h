@@ -71,6 +71,12 @@ typedef struct ko_cloud_run {
     int have_seed;
     unsigned long long seed;
     unsigned long long budget; /* 0 if not known */
+    /* designs the run evaluated, as pareto.csv gives them (their index,
+     * and nvars values each in check_v): a sampler's designs made again
+     * are checked against them */
+    size_t ncheck;
+    const long long *check_index;
+    const double *check_v;
 } ko_cloud_run;
 
 /*
@@ -83,8 +89,11 @@ typedef struct ko_cloud_run {
  * block and its byte offset.  Rows that keep no design vector (a
  * sampler's: grid, lhs, sobol) get theirs made again from their index as
  * --resume makes them (the sampler of the fingerprint's algorithm, seed
- * and budget); where that cannot be done, c->variables is 0 and note says
- * so.  KO_OK, KO_ERR_INPUT, KO_ERR_IO, KO_ERR_NOMEM.
+ * and budget), and checked against run->check_v: where that cannot be
+ * done, or the designs made again are not those (the problem's bounds
+ * have changed since the run), or there is nothing to check them against
+ * and the problem's hash is not the store's, c->variables is 0 and note
+ * says so.  KO_OK, KO_ERR_INPUT, KO_ERR_IO, KO_ERR_NOMEM.
  */
 int ko_cloud_from_store(const char *path, const ko_problem *p,
                         const ko_cloud_run *run, ko_cloud *c,

@@ -908,6 +908,8 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
     ko_cloud cl;
     memset(&cl, 0, sizeof cl);
     const char *cloud_from = NULL; /* the file the cloud was read from */
+    long long *check_index = NULL;
+    double *check_v = NULL;
     ko_problem *p = NULL;
     ko_design_ws *ws = NULL;
     ko_afile *af = NULL;
@@ -1024,6 +1026,22 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
         }
         if (ko_jscan_get(text, len, "budget", &b, &e) == 0)
             rj.budget = strtoull(text + b, NULL, 10);
+        /* pareto.csv's designs, to check designs made again against */
+        const int nv = p->design->nvars;
+        check_index = malloc((nrows ? nrows : 1) * sizeof *check_index);
+        check_v = malloc((nrows ? nrows : 1) * (size_t)nv * sizeof *check_v);
+        if (!check_index || !check_v) {
+            st = KO_ERR_NOMEM;
+            goto done;
+        }
+        for (size_t k = 0; k < nrows; k++) {
+            check_index[k] = rows[k].index;
+            memcpy(check_v + k * (size_t)nv, rows[k].v,
+                   (size_t)nv * sizeof *check_v);
+        }
+        rj.ncheck = nrows;
+        rj.check_index = check_index;
+        rj.check_v = check_v;
         ko_cloud_progress cp = {prog ? prog->fn : NULL,
                                 prog ? prog->ctx : NULL};
         char note[sizeof info->note];
@@ -1031,8 +1049,11 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
         if ((st = ko_cloud_from_store(binp, p, &rj, &cl, &cp, note,
                                       sizeof note, err, errlen)) != KO_OK)
             goto done;
-        if (note[0] && !info->note[0])
-            snprintf(info->note, sizeof info->note, "%s", note);
+        if (note[0]) { /* after the note of a changed problem file */
+            size_t n = strlen(info->note);
+            snprintf(info->note + n, sizeof info->note - n, "%s%s",
+                     n ? "; " : "", note);
+        }
     }
     if ((st = ko_design_ws_create(p, &ws)) != KO_OK)
         goto done;
@@ -1154,6 +1175,8 @@ done:
     ko_design_ws_destroy(ws);
     ko_problem_destroy(p);
     ko_cloud_free(&cl);
+    free(check_index);
+    free(check_v);
     free(rows);
     free(text);
     free(probpath);

@@ -36,7 +36,7 @@ typedef struct ko_report_info {
     char cloud_from[32]; /* the file they came from ("evaluations.bin"), or "" */
     size_t recomputed;/* designs swept again for curves and animation */
     long bytes;       /* size of the HTML file */
-    char note[512];   /* a warning for the user, or "" */
+    char note[1536];  /* a warning for the user, or "" */
 } ko_report_info;
 
 /* Progress of a long read of the store: pass (1 or 2) of 2, bytes read
