@@ -470,8 +470,7 @@ int ko_cloud_from_store(const char *path, const ko_problem *p,
         snprintf(note + nl, notelen - nl,
                  "%s%s ends in a block cut short at byte %lld (a run stopped "
                  "while writing it): the %llu designs before it are drawn",
-                 nl ? "; " : "", path, s.torn_at,
-                 (unsigned long long)s.rows);
+                 nl ? "; " : "", path, s.torn_at, (unsigned long long)s.rows);
     ko_sampler_destroy(s.sampler);
     return st;
 }
