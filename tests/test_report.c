@@ -1022,6 +1022,38 @@ static void report_of_a_store_with_changed_bounds(void **state)
     free(text);
 }
 
+/* A store beside the run.json of another run of the same problem and
+ * seed but another algorithm (an lhs run's record over this Sobol run's
+ * store) is refused, as one of another seed is: before, its rows were
+ * drawn as the run's. */
+static void report_refuses_a_store_of_another_algorithm(void **state)
+{
+    run_dir *r = *state;
+    char csvp[320], moved[320], runp[320], out[320];
+    snprintf(csvp, sizeof csvp, "%s/evaluations.csv", r->dir);
+    snprintf(moved, sizeof moved, "%s/evaluations.csv.away", r->tmp);
+    snprintf(runp, sizeof runp, "%s/run.json", r->dir);
+    snprintf(out, sizeof out, "%s/e.html", r->tmp);
+    char *run = slurp_file(runp);
+    assert_non_null(run);
+    int line;
+    char *other = edit_line(run, "  \"algorithm\": \"sobol\",",
+                            "  \"algorithm\": \"lhs\",", &line);
+    assert_true(line > 0);
+    write_file(runp, other);
+    assert_int_equal(rename(csvp, moved), 0);
+    cli_result res = cli_run("report", r->dir, "-o", out, NULL);
+    assert_int_equal(rename(moved, csvp), 0);
+    write_file(runp, run);
+    assert_int_equal(res.status, 2);
+    assert_non_null(strstr(res.err, "is not of the run run.json describes: "
+                                    "it was written by algorithm sobol, "
+                                    "run.json's is lhs"));
+    cli_free(&res);
+    free(other);
+    free(run);
+}
+
 /* An optimizer's rows keep their design vectors (it cannot make them
  * again): the store's cloud is the CSV's too. */
 static void report_reads_an_optimizers_store(void **state)
@@ -1065,6 +1097,7 @@ int main(void)
         cmocka_unit_test(report_reads_the_store_as_the_csv),
         cmocka_unit_test(report_of_a_damaged_or_torn_store),
         cmocka_unit_test(report_of_a_store_with_changed_bounds),
+        cmocka_unit_test(report_refuses_a_store_of_another_algorithm),
     };
     int failed = cmocka_run_group_tests(tests, NULL, NULL);
     return failed + cmocka_run_group_tests_name("store", store_tests,

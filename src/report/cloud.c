@@ -199,6 +199,21 @@ static int check_fingerprint(store_read *s, const ko_store_block *b)
                  s->path, s->seed, s->run->seed);
         return KO_ERR_INPUT;
     }
+    if (s->run->algorithm && strcmp(s->algorithm, s->run->algorithm)) {
+        snprintf(s->err, s->errlen,
+                 "%s is not of the run run.json describes: it was written by "
+                 "algorithm %s, run.json's is %s (the directory mixes two "
+                 "runs)",
+                 s->path, s->algorithm, s->run->algorithm);
+        return KO_ERR_INPUT;
+    }
+    if (s->have_budget && s->run->budget && s->budget != s->run->budget) {
+        snprintf(s->err, s->errlen,
+                 "%s is not of the run run.json describes: its budget is "
+                 "%llu, run.json's %llu (the directory mixes two runs)",
+                 s->path, s->budget, s->run->budget);
+        return KO_ERR_INPUT;
+    }
     const char *name;
     const ko_proposer_class *pc = ko_proposer_find(s->algorithm, &name);
     if (!pc) {
@@ -283,9 +298,9 @@ static int make_sampler(store_read *s)
         s->sampler = NULL;
         snprintf(s->note, s->notelen,
                  "%s keeps no design variables, and made again from %s they "
-                 "are not the run's (%s: its bounds have changed since the "
-                 "run?): the other evaluations are drawn with their "
-                 "objectives only",
+                 "are not the run's (%s: the bounds have changed since the "
+                 "run, or pareto.csv is of another run): the other evaluations "
+                 "are drawn with their objectives only",
                  s->path, s->p->path, why);
     }
     return KO_OK;

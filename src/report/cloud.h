@@ -67,7 +67,8 @@ typedef struct ko_cloud_progress {
 
 /* What run.json says of the run, to check the store against. */
 typedef struct ko_cloud_run {
-    const char *hash; /* problem_hash, or NULL */
+    const char *hash;      /* problem_hash, or NULL */
+    const char *algorithm; /* algorithm, or NULL */
     int have_seed;
     unsigned long long seed;
     unsigned long long budget; /* 0 if not known */
@@ -85,7 +86,8 @@ typedef struct ko_cloud_run {
  * store's reader: a block cut short at the file's end (a run killed
  * while writing) is the end, and says so in note; a damaged block
  * elsewhere, a row that does not decode, or a store of another problem or
- * run than run.json's is KO_ERR_INPUT with a message naming the file, the
+ * run than run.json's (its problem hash, algorithm, seed or budget) is
+ * KO_ERR_INPUT with a message naming the file, the
  * block and its byte offset.  Rows that keep no design vector (a
  * sampler's: grid, lhs, sobol) get theirs made again from their index as
  * --resume makes them (the sampler of the fingerprint's algorithm, seed

@@ -1020,6 +1020,10 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
         if (ko_jscan_get(text, len, "problem_hash", &b, &e) == 0 &&
             ko_jscan_string(text, b, e, rhash, sizeof rhash) == 0)
             rj.hash = rhash;
+        char ralg[128] = "";
+        if (ko_jscan_get(text, len, "algorithm", &b, &e) == 0 &&
+            ko_jscan_string(text, b, e, ralg, sizeof ralg) == 0)
+            rj.algorithm = ralg;
         if (ko_jscan_get(text, len, "seed", &b, &e) == 0) {
             rj.seed = strtoull(text + b, NULL, 10);
             rj.have_seed = 1;
