@@ -1054,6 +1054,39 @@ static void report_refuses_a_store_of_another_algorithm(void **state)
     free(run);
 }
 
+/* An evaluations.bin that is not a regular file (a directory, a link to
+ * nothing, a device) is exit status 2 naming it, not a report without
+ * the other evaluations as if the run had kept none; before, the page
+ * was written with no cloud and exit status 0. */
+static void report_refuses_a_store_that_is_no_file(void **state)
+{
+    run_dir *r = *state;
+    char csvp[320], moved[320], binp[320], binaway[320], out[320];
+    snprintf(csvp, sizeof csvp, "%s/evaluations.csv", r->dir);
+    snprintf(moved, sizeof moved, "%s/evaluations.csv.away", r->tmp);
+    snprintf(binp, sizeof binp, "%s/evaluations.bin", r->dir);
+    snprintf(binaway, sizeof binaway, "%s/evaluations.bin.away", r->tmp);
+    snprintf(out, sizeof out, "%s/f.html", r->tmp);
+    assert_int_equal(rename(csvp, moved), 0);
+    assert_int_equal(rename(binp, binaway), 0);
+    for (int k = 0; k < 3; k++) {
+        if (k == 0)
+            assert_int_equal(mkdir(binp, 0755), 0);
+        else
+            assert_int_equal(
+                symlink(k == 1 ? "no such store" : "/dev/null", binp), 0);
+        cli_result res = cli_run("report", r->dir, "-o", out, NULL);
+        assert_int_equal(k == 0 ? rmdir(binp) : unlink(binp), 0);
+        assert_int_equal(res.status, 2);
+        char want[400];
+        snprintf(want, sizeof want, "%s: not a regular file", binp);
+        assert_non_null(strstr(res.err, want));
+        cli_free(&res);
+    }
+    assert_int_equal(rename(binaway, binp), 0);
+    assert_int_equal(rename(moved, csvp), 0);
+}
+
 /* An optimizer's rows keep their design vectors (it cannot make them
  * again): the store's cloud is the CSV's too. */
 static void report_reads_an_optimizers_store(void **state)
@@ -1098,6 +1131,7 @@ int main(void)
         cmocka_unit_test(report_of_a_damaged_or_torn_store),
         cmocka_unit_test(report_of_a_store_with_changed_bounds),
         cmocka_unit_test(report_refuses_a_store_of_another_algorithm),
+        cmocka_unit_test(report_refuses_a_store_that_is_no_file),
     };
     int failed = cmocka_run_group_tests(tests, NULL, NULL);
     return failed + cmocka_run_group_tests_name("store", store_tests,

@@ -908,6 +908,7 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
     ko_cloud cl;
     memset(&cl, 0, sizeof cl);
     const char *cloud_from = NULL; /* the file the cloud was read from */
+    struct stat lsb;
     long long *check_index = NULL;
     double *check_v = NULL;
     ko_problem *p = NULL;
@@ -1014,6 +1015,16 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
                      "%s:%d: the last row is cut short (a run stopped while "
                      "writing it): left out of the sample",
                      evp, cl.cut);
+    } else if (lstat(binp, &lsb) == 0 && !is_regular(binp)) {
+        /* every run has its store: one that is not a file is damage, not
+         * a run without the other evaluations */
+        snprintf(err, errlen,
+                 "%s: not a regular file (a directory, a device or a link to "
+                 "nothing), where the run keeps its store: move it away to "
+                 "report without the other evaluations",
+                 binp);
+        st = KO_ERR_INPUT;
+        goto done;
     } else if (is_regular(binp)) {
         ko_cloud_run rj = {0};
         char rhash[64] = "";
