@@ -395,6 +395,59 @@ static void sweep_follows_a_smooth_path_with_few_iterations(void **state)
     assert_true(st.iterations <= 3 * N);
 }
 
+/* x_j = (j + 1) q(theta), q a quartic, as the residual x_j - (j + 1) q:
+ * a Newton step lands on the root to rounding, so five evenly spaced
+ * states predict the next frame to within rounding too (the quartic's
+ * binomial weights are exact), far inside the tolerance: from the sixth
+ * frame on no frame needs an iteration.  A predictor that read a stale or
+ * misplaced state would be off by about the path's change a step (0.01
+ * and more) and need one. */
+static double quartic_path(double th)
+{
+    return (th * th * th * th - 3.0 * th * th * th + 2.0 * th * th + th) / 64.0;
+}
+static int f_quartic(double th, const double *x, double *f, double *J)
+{
+    for (int j = 0; j < 3; j++) {
+        f[j] = x[j] - (j + 1) * quartic_path(th);
+        for (int i = 0; J && i < 3; i++)
+            J[j * 3 + i] = i == j ? 1.0 : 0.0;
+    }
+    return 0;
+}
+
+static void
+sweep_predicts_a_quartic_path_from_its_last_five_states(void **state)
+{
+    (void)state;
+    toy t = {.n = 3, .f = f_quartic};
+    for (int j = 0; j < 3; j++)
+        t.lb[j] = -1e9, t.ub[j] = 1e9;
+    ko_model_class c = toy_class(3);
+    ko_model m = {&c, &t};
+    /* the predictor keeps its states in a buffer that is moved down every
+     * few frames: sweeps of every length from 1 to 40 frames cross every
+     * position of it, and each sweep starts afresh */
+    enum { N = 40 };
+    double th[N], x0[3] = {0.1, 0.2, 0.3}, w[3] = {1, 1, 1};
+    for (int i = 0; i < N; i++)
+        th[i] = i;
+    for (size_t n = 1; n <= N; n++) {
+        ko_frame fr[N];
+        ko_sweep_stats st;
+        assert_int_equal(
+            ko_sweep_run(&m, th, NULL, 1.0, n, x0, w, NULL, fr, &st), KO_OK);
+        assert_int_equal(st.nconverged, n);
+        for (size_t i = 0; i < n; i++) {
+            for (int j = 0; j < 3; j++)
+                assert_true(fabs(fr[i].x[j] - (j + 1) * quartic_path(th[i])) <=
+                            1e-9 * (1.0 + fabs(fr[i].x[j])));
+            if (i >= 5)
+                assert_int_equal(fr[i].iterations, 0); /* the guess held */
+        }
+    }
+}
+
 static void sweep_halves_the_flexion_step_when_a_frame_fails(void **state)
 {
     (void)state;
@@ -457,6 +510,8 @@ int main(void)
         cmocka_unit_test(solvers_fail_cleanly_without_a_root),
         cmocka_unit_test(solver_options_fill_defaults_and_reject_bad_values),
         cmocka_unit_test(sweep_follows_a_smooth_path_with_few_iterations),
+        cmocka_unit_test(
+            sweep_predicts_a_quartic_path_from_its_last_five_states),
         cmocka_unit_test(sweep_halves_the_flexion_step_when_a_frame_fails),
         cmocka_unit_test(
             sweep_writes_and_flags_every_frame_past_the_end_of_a_solution),
