@@ -325,8 +325,23 @@ static void a_fold_crossed_in_one_step_is_found(void **state)
 /* A sweep of design v of hinge_design.yaml from the warm start, over
  * 0 .. 90 deg in steps of `step`: frames into fr (caller's, n of them),
  * totals into *st. */
+static void sweep_design_at(const double *v, const double *th, size_t n,
+                            ko_frame *fr, ko_sweep_stats *st);
+
 static void sweep_design(const double *v, double step, size_t n, ko_frame *fr,
                          ko_sweep_stats *st)
+{
+    double *th = malloc(n * sizeof *th);
+    assert_non_null(th);
+    for (size_t k = 0; k < n; k++)
+        th[k] = step * (double)k;
+    sweep_design_at(v, th, n, fr, st);
+    free(th);
+}
+
+/* The same over the caller's flexion angles th (n of them). */
+static void sweep_design_at(const double *v, const double *th, size_t n,
+                            ko_frame *fr, ko_sweep_stats *st)
 {
     ko_problem *p = NULL;
     char err[512];
@@ -336,16 +351,11 @@ static void sweep_design(const double *v, double step, size_t n, ko_frame *fr,
     ko_model *m = NULL;
     double fq;
     assert_int_equal(ko_design_model(p, v, &m, &fq, err, sizeof err), KO_OK);
-    double *th = malloc(n * sizeof *th);
-    assert_non_null(th);
-    for (size_t k = 0; k < n; k++)
-        th[k] = step * (double)k;
     ko_solver_opts so = p->solver;
     so.stop_on_failure = 1; /* as a design's evaluation sweeps */
     assert_int_equal(ko_sweep_run(m, th, NULL, fq, n, p->design->x0_warm,
                                   p->weights, &so, fr, st),
                      KO_OK);
-    free(th);
     ko_model_destroy(m);
     ko_problem_destroy(p);
 }
@@ -427,6 +437,52 @@ static void a_fold_between_two_frames_is_not_confirmed(void **state)
     assert_true(at[2] > 11.2 && at[2] < 11.4);
     assert_true(fabs(at[0] - at[2]) < 1e-3);
     assert_true(fabs(at[1] - at[2]) < 1e-3);
+}
+
+/* The same fold on an uneven flexion list (as a measured trial's, or an
+ * API caller's): 0.2 deg steps to 9 deg, then 11, 11.05 and a 0.8 deg
+ * step to 11.85 across the fold (11.2-11.4 deg, a 0.01 deg sweep's,
+ * checked above).  The midpoint's allowance for the history's curvature
+ * once came from the plain second difference of the last three states,
+ * which over steps of 2 and 0.05 deg holds a first-derivative term of
+ * several times the step's change: the chord test passed whatever the
+ * midpoint, the slope alone (0.23 of the change, within its quarter)
+ * confirmed Newton's root beyond the fold and the sweep ran on to 90 deg
+ * on the other branch.  The fold must be found, at the 0.01 deg sweep's
+ * angle (1e-3 deg, as above). */
+static void a_fold_on_an_uneven_flexion_list_is_not_confirmed(void **state)
+{
+    (void)state;
+    static const double v[5] = {3.251450248807669, 5.688992058858275,
+                                7.049540032679214, -0.07992502991110087,
+                                -0.05402950253337622};
+    double th[600];
+    size_t n = 0;
+    for (int k = 0; k <= 45; k++)
+        th[n++] = 0.2 * k; /* 0 .. 9 deg */
+    th[n++] = 11.0;
+    th[n++] = 11.05;
+    th[n++] = 11.85;
+    for (int k = 1; 11.85 + 0.2 * k <= 90.0; k++)
+        th[n++] = 11.85 + 0.2 * k;
+    ko_frame *fr = calloc(n, sizeof *fr);
+    assert_non_null(fr);
+    ko_sweep_stats st;
+    sweep_design_at(v, th, n, fr, &st);
+    fprintf(stderr, "uneven: %d alarms, %d confirmed, %d follows, fold %.6f\n",
+            st.alarms, st.confirmed, st.follows, st.first_fold);
+    assert_int_equal(st.folds, 1);
+    assert_true(st.first_failed == 48); /* the frame at 11.85 deg */
+    assert_true(fr[48].reason == KO_REASON_FOLD);
+    enum { NF = 9001 };
+    ko_frame *fine = calloc(NF, sizeof *fine);
+    assert_non_null(fine);
+    ko_sweep_stats sf;
+    sweep_design(v, 0.01, NF, fine, &sf);
+    assert_int_equal(sf.folds, 1);
+    assert_true(fabs(st.first_fold - sf.first_fold) < 1e-3);
+    free(fine);
+    free(fr);
 }
 
 /* The overlap check on the thesis implant: a solved state touches at the
@@ -595,6 +651,7 @@ int main(void)
         cmocka_unit_test(a_fold_crossed_in_one_step_is_found),
         cmocka_unit_test(a_false_alarm_is_confirmed_without_a_follow),
         cmocka_unit_test(a_fold_between_two_frames_is_not_confirmed),
+        cmocka_unit_test(a_fold_on_an_uneven_flexion_list_is_not_confirmed),
         cmocka_unit_test(overlap_is_zero_at_contact_and_delta_when_pushed),
         cmocka_unit_test(hinged_geometry_is_independent_of_the_load),
         cmocka_unit_test(natural_geometry_is_independent_of_the_load),

@@ -206,19 +206,36 @@ static int confirm_at_midpoint(const ko_model *m, const history *h, double th,
         return 0;
     *nfev += ne;
     /* the history's second difference over its last two steps h0
-     * estimates x'' h0^2: scaled to this step's (h / h0)^2 / 8 */
+     * estimates x'' h0^2: scaled to this step's (h / h0)^2 / 8.  Over
+     * uneven steps h1 (newest) and h2 (a measured flexion list, or after
+     * a failed frame's sub-steps) the plain b - 2a + aa also holds
+     * x' (h1 - h2), a first-derivative term that could grant the chord
+     * test an allowance of several times the step's change (a fold
+     * confirmed across on such a list); there the divided difference,
+     * x'' h1^2 = [(b - a) - r (a - aa)] 2 r / (1 + r) with r = h1 / h2
+     * (the second divided difference, for any three distinct angles),
+     * which is the plain one at r = 1. */
     const state *a = h->n >= 3 ? &HS(h)[h->n - 2] : NULL;
     const state *aa = h->n >= 3 ? &HS(h)[h->n - 3] : NULL;
-    double cs = 0.0;
-    if (a && b->theta != a->theta) {
+    double cs = 0.0, r = 1.0;
+    if (a && b->theta != a->theta && a->theta != aa->theta) {
         const double q = (th - b->theta) / (b->theta - a->theta);
+        const double h1 = b->theta - a->theta, h2 = a->theta - aa->theta;
         cs = q * q / 8.0;
+        if (fabs(h1 - h2) > 1e-9 * fabs(h1))
+            r = h1 / h2;
+        if (b->theta == aa->theta) /* a flexion list that turned back */
+            cs = 0.0;
     }
     for (int i = 0; i < nx; i++) {
         const double d = x[i] - b->x[i], fl = 1e-7 * (1.0 + fabs(x[i]));
         const double dev = fabs(xm[i] - 0.5 * (b->x[i] + x[i]));
         const double curv =
-            a ? cs * fabs(b->x[i] - 2.0 * a->x[i] + aa->x[i]) : 0.0;
+            !a ? 0.0
+            : r == 1.0
+                ? cs * fabs(b->x[i] - 2.0 * a->x[i] + aa->x[i])
+                : cs * fabs(((b->x[i] - a->x[i]) - r * (a->x[i] - aa->x[i])) *
+                            2.0 * r / (1.0 + r));
         if (!(dev <= 0.0625 * fabs(d) + 2.0 * curv + fl))
             return 0;
         if (!(fabs(sl[i] - d) <= 0.25 * fabs(d) + fl))
