@@ -469,7 +469,8 @@ static void a_fold_on_an_uneven_flexion_list_is_not_confirmed(void **state)
     assert_non_null(fr);
     ko_sweep_stats st;
     sweep_design_at(v, th, n, fr, &st);
-    fprintf(stderr, "uneven: %d alarms, %d confirmed, %d follows, fold %.6f\n",
+    fprintf(stderr,
+            "uneven: %d alarms, %d confirmed, %d follows, fold %.6f\n",
             st.alarms, st.confirmed, st.follows, st.first_fold);
     assert_int_equal(st.folds, 1);
     assert_true(st.first_failed == 48); /* the frame at 11.85 deg */
@@ -480,6 +481,43 @@ static void a_fold_on_an_uneven_flexion_list_is_not_confirmed(void **state)
     ko_sweep_stats sf;
     sweep_design(v, 0.01, NF, fine, &sf);
     assert_int_equal(sf.folds, 1);
+    assert_true(fabs(st.first_fold - sf.first_fold) < 1e-3);
+    free(fine);
+    free(fr);
+}
+
+/* Design 673 of a Sobol search of hinge_design.yaml with --seed 9: its
+ * 0.2 deg sweep folds at 12.68 deg, and Newton's 12.6 -> 12.8 deg step
+ * lands on the other branch with its midpoint 0.23 of the step's change
+ * off the chord beyond the curvature allowance (the largest over the
+ * unknowns) and the slope times the step within 0.16 of the change.  The
+ * chord test's 1/16 rejects it; at 1/4 (a looser variant,
+ * docs/verdicts.md) the root was confirmed and the design came out
+ * feasible (ok, 451 frames) instead of branch_jump.  So this fold guards
+ * the threshold: it must be named at the frame past it, at the angle a
+ * 0.01 deg sweep gives (1e-3 deg). */
+static void a_fold_near_the_chord_threshold_is_not_confirmed(void **state)
+{
+    (void)state;
+    static const double v[5] = {3.2934664588421585, 5.759123895084485,
+                                7.220462849759497, -0.03583881329745054,
+                                -0.05232771448791027};
+    enum { N = 451, NF = 9001 };
+    ko_frame *fr = calloc(N, sizeof *fr);
+    ko_frame *fine = calloc(NF, sizeof *fine);
+    assert_non_null(fr);
+    assert_non_null(fine);
+    ko_sweep_stats st, sf;
+    sweep_design(v, 0.2, N, fr, &st);
+    fprintf(stderr,
+            "0.2 deg: %d alarms, %d confirmed, %d follows, fold %.6f\n",
+            st.alarms, st.confirmed, st.follows, st.first_fold);
+    assert_int_equal(st.folds, 1);
+    assert_int_equal(st.first_failed, 64); /* the frame at 12.8 deg */
+    assert_true(fr[64].reason == KO_REASON_FOLD);
+    sweep_design(v, 0.01, NF, fine, &sf);
+    assert_int_equal(sf.folds, 1);
+    assert_true(sf.first_fold > 12.6 && sf.first_fold < 12.8);
     assert_true(fabs(st.first_fold - sf.first_fold) < 1e-3);
     free(fine);
     free(fr);
@@ -652,6 +690,7 @@ int main(void)
         cmocka_unit_test(a_false_alarm_is_confirmed_without_a_follow),
         cmocka_unit_test(a_fold_between_two_frames_is_not_confirmed),
         cmocka_unit_test(a_fold_on_an_uneven_flexion_list_is_not_confirmed),
+        cmocka_unit_test(a_fold_near_the_chord_threshold_is_not_confirmed),
         cmocka_unit_test(overlap_is_zero_at_contact_and_delta_when_pushed),
         cmocka_unit_test(hinged_geometry_is_independent_of_the_load),
         cmocka_unit_test(natural_geometry_is_independent_of_the_load),
