@@ -21,16 +21,18 @@ enum { NMAX = KO_MAX_X };
 
 #include "solve/lu.h"
 
-/* The factorisation and solve of a Newton step: for 7 unknowns the
- * structured elimination of lu7_factor (the same factors as lu_factor's,
- * see lu.h), which falls back to the dense one by itself; otherwise the
- * dense one skipping rows with a zero multiplier (eval has checked that
- * the Jacobian is finite). */
+/* The factorisation and solve of a Newton step: for 7 and 9 unknowns the
+ * structured eliminations of lu7_factor and lu9_factor (the same factors
+ * as lu_factor's, see lu.h), which fall back to the dense one by
+ * themselves; otherwise the dense one skipping rows with a zero
+ * multiplier (eval has checked that the Jacobian is finite). */
 KO_INLINE int factor(int n, double *LU, int *piv, double *dinv, double jmax,
                      int *sparse)
 {
     if (n == 7)
         return lu7_factor(LU, piv, dinv, jmax, sparse);
+    if (n == 9)
+        return lu9_factor(LU, piv, dinv, jmax, sparse);
     *sparse = 0;
     if (!(jmax > 0.0))
         return 1;
@@ -42,6 +44,8 @@ KO_INLINE void apply(int n, const double *LU, const int *piv,
 {
     if (n == 7 && sparse)
         lu7_apply_sparse(LU, piv, dinv, b);
+    else if (n == 9 && sparse)
+        lu9_apply_sparse(LU, piv, dinv, b);
     else
         lu_apply(n, LU, piv, dinv, b);
 }
