@@ -517,6 +517,7 @@ static void natural_sweep_jacobians_take_the_structured_path(void **state)
         same_as_dense9(J, b, &t);
     }
     assert_int_equal(t.sparse, 91);
+    ko_model_destroy(m);
 }
 
 /* Matrices of the pattern with random entries: every pivot choice of

@@ -368,8 +368,8 @@ KO_INLINE void lu9_swap(double *A, int k, int p, unsigned cols)
             A[p * 9 + j] = t;
         }
 }
-#define LU9_COLS(a, b, c, d, e, f, g, h, i)                                   \
-    (unsigned)((a) | (b) << 1 | (c) << 2 | (d) << 3 | (e) << 4 | (f) << 5 |   \
+#define LU9_COLS(a, b, c, d, e, f, g, h, i)                                    \
+    (unsigned)((a) | (b) << 1 | (c) << 2 | (d) << 3 | (e) << 4 | (f) << 5 |    \
                (g) << 6 | (h) << 7 | (i) << 8)
 
 KO_INLINE int lu9_factor(double *A, int *piv, double *dinv, double amax,
@@ -592,11 +592,11 @@ KO_INLINE void lu9_apply_sparse(const double *LU, const int *piv,
 {
     enum { n = 9 };
 #define U_(i, j) LU[(i) * n + (j)]
-#define SWAP_(i, j)                                                           \
-    do {                                                                      \
-        double t = b[i];                                                      \
-        b[i] = b[j];                                                          \
-        b[j] = t;                                                             \
+#define SWAP_(i, j)                                                            \
+    do {                                                                       \
+        double t = b[i];                                                       \
+        b[i] = b[j];                                                           \
+        b[j] = t;                                                              \
     } while (0)
     /* the interchanges in the order of k; lu9_factor's structured path
      * leaves only those of steps 0 and 7 open */
