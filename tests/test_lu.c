@@ -598,6 +598,79 @@ static void lu9_one_unexpected_nonzero_takes_the_dense_path(void **state)
     assert_true(u.sparse > 1000);
 }
 
+/* A non-finite or subnormal value in a structural zero's place: lu9_factor
+ * tests the pattern on the entries' bits (sign left out), and claims that
+ * this is A[z] != 0.0 for every z, a NaN too.  So a NaN of either sign and
+ * any payload (quiet or signalling), an infinity and the smallest
+ * subnormal of either sign must each send the matrix to the dense path
+ * (*sparse stays 0) with the dense code's pivots, return value and factors
+ * (NaN where the dense one has NaN).  A test of the value instead of the
+ * bits that a NaN passes (fabs(a) > 0.0, say) fails here.  The Newton
+ * solver never factors a non-finite Jacobian (eval checks it first); this
+ * guards the kernel's own claim. */
+static int same_or_both_nan(double a, double b)
+{
+    return a == b || (isnan(a) && isnan(b));
+}
+
+static void lu9_nonfinite_off_the_pattern_takes_the_dense_path(void **state)
+{
+    (void)state;
+    static const uint64_t odd[] = {
+        0x7ff8000000000000ull, /* quiet NaN */
+        0xfff8000000000000ull, /* -NaN */
+        0x7ff0000000000001ull, /* signalling NaN, payload 1 */
+        0x7ff4000000000000ull, /* signalling NaN, high payload bit */
+        0xfff0000000000001ull, /* -signalling NaN */
+        0x7ff0000000000000ull, /* +inf */
+        0xfff0000000000000ull, /* -inf */
+        0x0000000000000001ull, /* smallest subnormal */
+        0x8000000000000001ull, /* its negative */
+        0x000fffffffffffffull, /* largest subnormal */
+    };
+    enum { NODD = sizeof odd / sizeof odd[0] };
+    uint64_t seed = 0x9E3779B97F4A7C15ull;
+    long structured_without = 0;
+    for (int k = 0; k < LU9_ZEROS * NODD * 4; k++) {
+        double A[81], Ad[81], As[81], dd[9], ds[9];
+        int pd[9], ps[9], sparse = -1;
+        fill_pattern9(A, &seed, 0);
+        favour_usual9(A, 1024.0);
+        double amax = 0.0;
+        for (int i = 0; i < 81; i++)
+            amax = fmax(amax, fabs(A[i]));
+        /* the same matrix without the odd entry takes the structured
+         * path now and then: the odd entry is what sends it away */
+        memcpy(As, A, sizeof As);
+        (void)lu9_factor(As, ps, ds, amax, &sparse);
+        structured_without += sparse == 1;
+        const int z = lu9_zero[k % LU9_ZEROS];
+        const uint64_t u = odd[(k / LU9_ZEROS) % NODD];
+        memcpy(&A[z], &u, sizeof u);
+        /* amax as the Newton solver would gather it (fmax skips a NaN) */
+        amax = fmax(amax, fabs(A[z]));
+        memcpy(Ad, A, sizeof Ad);
+        memcpy(As, A, sizeof As);
+        sparse = -1;
+        /* the dense loop lu9_factor falls back to (skipping zero
+         * multipliers), from step 0 */
+        const int rd =
+            lu_factor_from(9, Ad, pd, dd, amax * 64.0 * DBL_EPSILON, 0, 1);
+        const int rs = lu9_factor(As, ps, ds, amax, &sparse);
+        assert_int_equal(sparse, 0);
+        assert_int_equal(rs, rd);
+        if (rd)
+            continue;
+        for (int i = 0; i < 9; i++) {
+            assert_int_equal(ps[i], pd[i]);
+            assert_true(same_or_both_nan(ds[i], dd[i]));
+        }
+        for (int i = 0; i < 81; i++)
+            assert_true(same_or_both_nan(As[i], Ad[i]));
+    }
+    assert_true(structured_without > LU9_ZEROS * NODD);
+}
+
 /* Small integer entries: ties between candidate pivots (the first row
  * wins in both), exact cancellations and exactly singular matrices (a
  * pivot of exactly zero) at every step. */
@@ -636,6 +709,7 @@ int main(void)
         cmocka_unit_test(natural_sweep_jacobians_take_the_structured_path),
         cmocka_unit_test(structured_lu9_equals_dense_on_random_matrices),
         cmocka_unit_test(lu9_one_unexpected_nonzero_takes_the_dense_path),
+        cmocka_unit_test(lu9_nonfinite_off_the_pattern_takes_the_dense_path),
         cmocka_unit_test(lu9_ties_and_exact_singular_pivots),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
