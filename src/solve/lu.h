@@ -586,7 +586,11 @@ KO_INLINE int lu9_factor(double *A, int *piv, double *dinv, double amax,
 /* lu_apply for factors from lu9_factor with *sparse set: the products
  * with L's and U's known zeros left out (each would subtract an exact
  * zero).  Each b[i] is updated in the order of k, and each sum of back
- * substitution taken in the order of j, as in lu_apply. */
+ * substitution taken in the order of j, as in lu_apply.  So y is
+ * lu_apply's but for the sign of a zero: where b holds a -0.0 (the
+ * Newton step -f of a residual that is exactly +0.0), the skipped
+ * x - (+-0) can leave a zero of y with the other sign (about 1 % of
+ * random pattern matrices with such a b; no sweep output changed). */
 KO_INLINE void lu9_apply_sparse(const double *LU, const int *piv,
                                 const double *dinv, double *b)
 {
