@@ -49,6 +49,37 @@ void ko_csvr_close(ko_csvr *r)
     memset(r, 0, sizeof *r);
 }
 
+void ko_csvr_header_free(char **h, size_t nh)
+{
+    for (size_t i = 0; h && i < nh; i++)
+        free(h[i]);
+    free(h);
+}
+
+int ko_csvr_header(ko_csvr *r, char ***h, size_t *nh, char *err,
+                   size_t errlen)
+{
+    *h = NULL;
+    *nh = 0;
+    int got = ko_csvr_next(r, err, errlen);
+    if (got <= 0) {
+        if (got == 0)
+            snprintf(err, errlen, "%s: empty file (no header)", r->path);
+        return KO_ERR_PARSE;
+    }
+    char **c = calloc(r->nf, sizeof *c);
+    if (!c)
+        return KO_ERR_NOMEM;
+    for (size_t i = 0; i < r->nf; i++)
+        if (!(c[i] = strdup(r->f[i]))) {
+            ko_csvr_header_free(c, r->nf);
+            return KO_ERR_NOMEM;
+        }
+    *h = c;
+    *nh = r->nf;
+    return KO_OK;
+}
+
 static int put(ko_csvr *r, char c)
 {
     if (r->len + 1 >= r->cap) {

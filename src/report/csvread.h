@@ -25,6 +25,12 @@ int ko_csvr_open(ko_csvr *r, const char *path, char *err, size_t errlen);
  * record exceeds 1 MiB (message in err). */
 int ko_csvr_next(ko_csvr *r, char *err, size_t errlen);
 void ko_csvr_close(ko_csvr *r);
+/* Reads the first record as the header, copied into *h (*nh names; free
+ * it with ko_csvr_header_free).  Returns KO_OK; KO_ERR_PARSE with "PATH:
+ * empty file (no header)" or the read error in err; KO_ERR_NOMEM. */
+int ko_csvr_header(ko_csvr *r, char ***h, size_t *nh, char *err,
+                   size_t errlen);
+void ko_csvr_header_free(char **h, size_t nh);
 /* Index of column name in the header h (nh names), -1 if absent. */
 int ko_csvr_col(char *const *h, size_t nh, const char *name);
 /* A field as a number: "" is NaN; else it must be a whole number text

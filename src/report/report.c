@@ -648,23 +648,8 @@ static int read_front(const char *path, const ko_design_def *d,
     *nrows = 0;
     if (st != KO_OK)
         return KO_ERR_INPUT;
-    if ((got = ko_csvr_next(&r, err, errlen)) <= 0) {
-        if (got == 0)
-            snprintf(err, errlen, "%s: empty file (no header)", path);
-        st = KO_ERR_PARSE;
+    if ((st = ko_csvr_header(&r, &h, &nh, err, errlen)) != KO_OK)
         goto done;
-    }
-    nh = r.nf;
-    h = calloc(nh, sizeof *h);
-    if (!h) {
-        st = KO_ERR_NOMEM;
-        goto done;
-    }
-    for (size_t i = 0; i < nh; i++)
-        if (!(h[i] = strdup(r.f[i]))) {
-            st = KO_ERR_NOMEM;
-            goto done;
-        }
     int vc[KO_MAX_DVARS], oc[KO_MAX_OBJ], ic = ko_csvr_col(h, nh, "index");
     if ((st = map_header(d, h, nh, vc, oc, path, err, errlen)) != KO_OK)
         goto done;
@@ -721,10 +706,7 @@ static int read_front(const char *path, const ko_design_def *d,
     if (got < 0)
         st = KO_ERR_PARSE;
 done:
-    if (h)
-        for (size_t i = 0; i < nh; i++)
-            free(h[i]);
-    free(h);
+    ko_csvr_header_free(h, nh);
     ko_csvr_close(&r);
     if (st != KO_OK) {
         free(*rows);
@@ -768,21 +750,15 @@ static int read_cloud_pass(const char *path, const ko_design_def *d,
         return KO_ERR_INPUT;
     char **h = NULL;
     size_t nh = 0;
-    if ((got = ko_csvr_next(&r, err, errlen)) <= 0) {
-        if (got == 0)
-            snprintf(err, errlen, "%s: empty file (no header)", path);
+    if ((st = ko_csvr_header(&r, &h, &nh, err, errlen)) != KO_OK) {
         ko_csvr_close(&r);
-        return KO_ERR_PARSE;
+        return st;
     }
-    nh = r.nf;
-    h = calloc(nh, sizeof *h);
-    for (size_t i = 0; h && i < nh; i++)
-        h[i] = strdup(r.f[i]);
     int vc[KO_MAX_DVARS], oc[KO_MAX_OBJ];
-    int fc = h ? ko_csvr_col(h, nh, "feasible") : -1;
-    int rc = h ? ko_csvr_col(h, nh, "reason") : -1;
-    int dc = h ? ko_csvr_col(h, nh, "detail") : -1;
-    st = h ? map_header(d, h, nh, vc, oc, path, err, errlen) : KO_ERR_NOMEM;
+    int fc = ko_csvr_col(h, nh, "feasible");
+    int rc = ko_csvr_col(h, nh, "reason");
+    int dc = ko_csvr_col(h, nh, "detail");
+    st = map_header(d, h, nh, vc, oc, path, err, errlen);
     if (st == KO_OK && (fc < 0 || rc < 0)) {
         snprintf(err, errlen,
                  "%s:1: no column 'feasible' or 'reason': not an "
@@ -827,9 +803,7 @@ static int read_cloud_pass(const char *path, const ko_design_def *d,
     }
     if (st == KO_OK && got < 0)
         st = KO_ERR_PARSE;
-    for (size_t i = 0; h && i < nh; i++)
-        free(h[i]);
-    free(h);
+    ko_csvr_header_free(h, nh);
     ko_csvr_close(&r);
     return st;
 }
@@ -1330,23 +1304,8 @@ int ko_report_study(const char *dir, const char *out, ko_report_info *info,
         st = KO_ERR_INPUT;
         goto done;
     }
-    if ((got = ko_csvr_next(&r, err, errlen)) <= 0) {
-        if (!got)
-            snprintf(err, errlen, "%s: empty file (no header)", sum);
-        st = KO_ERR_PARSE;
+    if ((st = ko_csvr_header(&r, &h, &nh, err, errlen)) != KO_OK)
         goto done;
-    }
-    nh = r.nf;
-    h = calloc(nh, sizeof *h);
-    if (!h) {
-        st = KO_ERR_NOMEM;
-        goto done;
-    }
-    for (size_t i = 0; i < nh; i++)
-        if (!(h[i] = strdup(r.f[i]))) {
-            st = KO_ERR_NOMEM;
-            goto done;
-        }
     int casec = ko_csvr_col(h, nh, "case"), filec = ko_csvr_col(h, nh, "file");
     int framesc = ko_csvr_col(h, nh, "frames");
     if (casec != 0 || filec < 0 || framesc < 1) {
@@ -1461,10 +1420,7 @@ int ko_report_study(const char *dir, const char *out, ko_report_info *info,
 done:
     if (af)
         ko_afile_abort(af);
-    if (h)
-        for (size_t i = 0; i < nh; i++)
-            free(h[i]);
-    free(h);
+    ko_csvr_header_free(h, nh);
     ko_csvr_close(&r);
     free(sum);
     return st;
