@@ -26,7 +26,7 @@ static const char *const q_titles[KO_SIM_NQ] = {
     "PF contact force Fr", "Patellar angle alpha", "Ligament moment arm ma_pl"};
 
 /* The directory must be empty or hold an earlier simulation's files
- * (its summary.csv starts "quantity,unit,rmse_mean"). */
+ * (its summary.csv starts KO_SIM_SUMMARY_HEAD). */
 static int claim_dir(const char *dir, char *err, size_t errlen)
 {
     ko_outdir_remove_orphans(dir, NULL);
@@ -44,12 +44,7 @@ static int claim_dir(const char *dir, char *err, size_t errlen)
             continue;
         if (!strcmp(e->d_name, "summary.csv")) {
             snprintf(path, sizeof path, "%s/summary.csv", dir);
-            FILE *f = fopen(path, "r");
-            char head[24] = "";
-            own = f && fread(head, 1, 23, f) == 23 &&
-                  !memcmp(head, "quantity,unit,rmse_mean", 23);
-            if (f)
-                fclose(f);
+            own = ko_file_starts_with(path, KO_SIM_SUMMARY_HEAD);
         } else if (!other[0]) {
             snprintf(other, sizeof other, "%s", e->d_name);
         }

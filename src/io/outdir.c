@@ -183,6 +183,20 @@ int ko_outdir_remove_orphans(const char *dir, const char *sub)
     return n;
 }
 
+int ko_file_starts_with(const char *path, const char *head)
+{
+    struct stat sb;
+    char got[64];
+    size_t n = strlen(head);
+    if (n > sizeof got || lstat(path, &sb) != 0 || !S_ISREG(sb.st_mode))
+        return 0;
+    FILE *f = fopen(path, "r");
+    int ok = f && fread(got, 1, n, f) == n && !memcmp(got, head, n);
+    if (f)
+        fclose(f);
+    return ok;
+}
+
 int ko_same_file(const char *a, const char *b)
 {
     struct stat sa, sb;

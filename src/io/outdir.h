@@ -45,6 +45,17 @@ void ko_outdir_lock_release(ko_outdir_lock *l);
  */
 int ko_outdir_remove_orphans(const char *dir, const char *sub);
 
+/* How a study's and a simulation's outputs begin: their summary.csv
+ * headers (and a simulation's rmse.csv), by which `kneeopt study`,
+ * `kneeopt simulate` and `kneeopt optimize` tell whose a directory is. */
+#define KO_STUDY_SUMMARY_HEAD "case,"
+#define KO_SIM_SUMMARY_HEAD "quantity,unit,rmse_mean"
+#define KO_SIM_RMSE_HEAD "trial,file,frames,failed,rmse_"
+
+/* 1 if path is a regular file (not through a link; a FIFO is never
+ * opened) whose first bytes are head (at most 64 of them), else 0. */
+int ko_file_starts_with(const char *path, const char *head);
+
 /* 1 if a and b name the same existing file (device and inode), else 0. */
 int ko_same_file(const char *a, const char *b);
 

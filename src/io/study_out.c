@@ -83,11 +83,7 @@ int ko_study_claim_dir(const ko_problem *p, const char *dir, char *err,
         if (!strcmp(e->d_name, "summary.csv")) {
             /* a study's own: its header, as ko_study_write_summary
              * writes it */
-            FILE *f = fopen(path, "r");
-            char head[6] = "";
-            own = f && fread(head, 1, 5, f) == 5 && !memcmp(head, "case,", 5);
-            if (f)
-                fclose(f);
+            own = ko_file_starts_with(path, KO_STUDY_SUMMARY_HEAD);
         }
     }
     closedir(d);

@@ -1201,22 +1201,6 @@ static void mark_stale_running(const char *dir)
     free(text);
 }
 
-/* Whether path is a regular file (not through a link) whose first bytes
- * are head. */
-static int file_starts_with(const char *path, const char *head)
-{
-    struct stat sb;
-    char got[64];
-    size_t n = strlen(head);
-    if (n > sizeof got || lstat(path, &sb) != 0 || !S_ISREG(sb.st_mode))
-        return 0;
-    FILE *f = fopen(path, "r");
-    int ok = f && fread(got, 1, n, f) == n && !memcmp(got, head, n);
-    if (f)
-        fclose(f);
-    return ok;
-}
-
 /* Called with the directory locked: removes the temporaries of a killed
  * run, and refuses a directory that holds an earlier run's outputs unless
  * it is continued (--resume) or replaced (--force).  Never touches the
@@ -1248,14 +1232,14 @@ static int claim_dir(const ko_problem *p, const ko_search_opts *o, char *err,
      * `kneeopt simulate` tell their own: a summary.csv of the user's
      * beside a search is another file, kept like a README. */
     static const char *const foreign[][3] = {
-        {"summary.csv", "case,", "a study (summary.csv, case_NNN.csv)"},
-        {"summary.csv", "quantity,unit,rmse_mean",
+        {"summary.csv", KO_STUDY_SUMMARY_HEAD,
+         "a study (summary.csv, case_NNN.csv)"},
+        {"summary.csv", KO_SIM_SUMMARY_HEAD,
          "a simulation (summary.csv, rmse.csv)"},
-        {"rmse.csv", "trial,file,frames,failed,rmse_",
-         "a simulation (summary.csv, rmse.csv)"}};
+        {"rmse.csv", KO_SIM_RMSE_HEAD, "a simulation (summary.csv, rmse.csv)"}};
     for (size_t i = 0; i < sizeof foreign / sizeof foreign[0]; i++) {
         snprintf(path, sizeof path, "%s/%s", o->dir, foreign[i][0]);
-        if (file_starts_with(path, foreign[i][1])) {
+        if (ko_file_starts_with(path, foreign[i][1])) {
             snprintf(err, errlen,
                      "%s holds the output of %s, not of a search: a search "
                      "writes into an empty directory or one of an earlier "
