@@ -416,6 +416,26 @@ static void study_writes_only_into_an_empty_or_its_own_directory(void **state)
         free(kept);
     }
 
+    /* a FIFO or a link where a study writes its files: refused before
+     * anything is opened (a FIFO blocked the study for ever) */
+    char fdir[300], fp[400];
+    snprintf(fdir, sizeof fdir, "%s/fifo_study", tmpdir);
+    assert_int_equal(mkdir(fdir, 0755), 0);
+    snprintf(fp, sizeof fp, "%s/summary.csv", fdir);
+    assert_int_equal(mkfifo(fp, 0644), 0);
+    r = cli_run("study", STUDY, "-o", fdir, "-q", NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "summary.csv is a FIFO"));
+    cli_free(&r);
+    assert_int_equal(unlink(fp), 0);
+    snprintf(fp, sizeof fp, "%s/case_000.csv", fdir);
+    assert_int_equal(symlink("/nonexistent/elsewhere.csv", fp), 0);
+    r = cli_run("study", STUDY, "-o", fdir, "-q", NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "case_000.csv is a symbolic link"));
+    cli_free(&r);
+    assert_int_equal(count_cases(fdir), 1); /* only the link */
+
     /* its own: a second study with fewer cases leaves no stale case file
      * (a README beside it is kept) */
     snprintf(dir, sizeof dir, "%s/study", tmpdir);

@@ -11,6 +11,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 static void case_file(size_t i, char *buf, size_t len)
@@ -72,6 +73,22 @@ int ko_study_claim_dir(const ko_problem *p, const char *dir, char *err,
             if (!other[0])
                 snprintf(other, sizeof other, "%s", e->d_name);
             continue;
+        }
+        /* the study writes its files in place: a FIFO would block it,
+         * a link send the writes elsewhere (as a search refuses them) */
+        struct stat sb;
+        if (lstat(path, &sb) == 0 && !S_ISREG(sb.st_mode)) {
+            snprintf(err, errlen,
+                     "%s is %s; a study writes only regular files there and "
+                     "follows no links: move it away or choose another "
+                     "directory",
+                     path,
+                     S_ISLNK(sb.st_mode)    ? "a symbolic link"
+                     : S_ISDIR(sb.st_mode)  ? "a directory"
+                     : S_ISFIFO(sb.st_mode) ? "a FIFO"
+                                            : "not a regular file");
+            st = KO_ERR_INPUT;
+            break;
         }
         if (ko_same_file(path, p->path)) {
             snprintf(err, errlen,
