@@ -638,6 +638,16 @@ static void simulate_runs_and_is_thread_independent(void **state)
     assert_int_equal(r.status, 2);
     assert_non_null(strstr(r.err, "holds no simulation"));
     cli_free(&r);
+    /* a FIFO where it writes summary.csv: refused before it is opened
+     * (opening it for writing blocked the run for ever) */
+    snprintf(f1, sizeof f1, "%s/run4", tmpdir);
+    mkdir(f1, 0700);
+    snprintf(f2, sizeof f2, "%s/run4/summary.csv", tmpdir);
+    assert_int_equal(mkfifo(f2, 0644), 0);
+    r = cli_run("simulate", SIMULATOR, "-o", f1, "-q", NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "summary.csv is a FIFO"));
+    cli_free(&r);
 }
 
 /* ------------------------------------------------------------ calibration */

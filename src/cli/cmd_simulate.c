@@ -19,6 +19,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 static const char *const q_names[KO_SIM_NQ] = {"Fr", "alpha", "ma_pl"};
 static const char *const q_units[KO_SIM_NQ] = {"N", "deg", "cm"};
@@ -42,8 +43,24 @@ static int claim_dir(const char *dir, char *err, size_t errlen)
         if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..") ||
             !strcmp(e->d_name, KO_OUTDIR_LOCK_NAME))
             continue;
+        /* the simulation writes its files in place: a FIFO would block
+         * it, a link send the writes elsewhere */
+        struct stat sb;
+        snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+        if (lstat(path, &sb) == 0 && !S_ISREG(sb.st_mode)) {
+            closedir(d);
+            snprintf(err, errlen,
+                     "%.700s is %s; `kneeopt simulate` writes only regular files "
+                     "there and follows no links: move it away or choose "
+                     "another directory",
+                     path,
+                     S_ISLNK(sb.st_mode)    ? "a symbolic link"
+                     : S_ISDIR(sb.st_mode)  ? "a directory"
+                     : S_ISFIFO(sb.st_mode) ? "a FIFO"
+                                            : "not a regular file");
+            return KO_ERR_INPUT;
+        }
         if (!strcmp(e->d_name, "summary.csv")) {
-            snprintf(path, sizeof path, "%s/summary.csv", dir);
             own = ko_file_starts_with(path, KO_SIM_SUMMARY_HEAD);
         } else if (!other[0]) {
             snprintf(other, sizeof other, "%s", e->d_name);
