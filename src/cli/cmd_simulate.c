@@ -54,10 +54,7 @@ static int claim_dir(const char *dir, char *err, size_t errlen)
                      "there and follows no links: move it away or choose "
                      "another directory",
                      path,
-                     S_ISLNK(sb.st_mode)    ? "a symbolic link"
-                     : S_ISDIR(sb.st_mode)  ? "a directory"
-                     : S_ISFIFO(sb.st_mode) ? "a FIFO"
-                                            : "not a regular file");
+                     ko_file_kind(sb.st_mode));
             return KO_ERR_INPUT;
         }
         if (!strcmp(e->d_name, "summary.csv")) {

@@ -183,6 +183,14 @@ int ko_outdir_remove_orphans(const char *dir, const char *sub)
     return n;
 }
 
+const char *ko_file_kind(unsigned mode)
+{
+    return S_ISLNK(mode)    ? "a symbolic link"
+           : S_ISDIR(mode)  ? "a directory"
+           : S_ISFIFO(mode) ? "a FIFO"
+                            : "not a regular file";
+}
+
 int ko_file_starts_with(const char *path, const char *head)
 {
     struct stat sb;

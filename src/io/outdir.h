@@ -56,6 +56,11 @@ int ko_outdir_remove_orphans(const char *dir, const char *sub);
  * opened) whose first bytes are head (at most 64 of them), else 0. */
 int ko_file_starts_with(const char *path, const char *head);
 
+/* What a file that is not a regular one is, for messages: "a symbolic
+ * link", "a directory", "a FIFO" or "not a regular file" (st_mode as
+ * lstat gives it). */
+const char *ko_file_kind(unsigned mode);
+
 /* 1 if a and b name the same existing file (device and inode), else 0. */
 int ko_same_file(const char *a, const char *b);
 

@@ -83,10 +83,7 @@ int ko_study_claim_dir(const ko_problem *p, const char *dir, char *err,
                      "follows no links: move it away or choose another "
                      "directory",
                      path,
-                     S_ISLNK(sb.st_mode)    ? "a symbolic link"
-                     : S_ISDIR(sb.st_mode)  ? "a directory"
-                     : S_ISFIFO(sb.st_mode) ? "a FIFO"
-                                            : "not a regular file");
+                     ko_file_kind(sb.st_mode));
             st = KO_ERR_INPUT;
             break;
         }

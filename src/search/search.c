@@ -1266,10 +1266,7 @@ static int claim_dir(const ko_problem *p, const ko_search_opts *o, char *err,
                      "%s is %s; kneeopt writes only %s there and follows no "
                      "links: move it away or choose another directory",
                      path,
-                     S_ISLNK(sb.st_mode)   ? "a symbolic link"
-                     : S_ISDIR(sb.st_mode) ? "a directory"
-                     : S_ISFIFO(sb.st_mode) ? "a FIFO"
-                                            : "not a regular file",
+                     ko_file_kind(sb.st_mode),
                      dir ? "a directory of its own" : "regular files");
             return KO_ERR_INPUT;
         }
