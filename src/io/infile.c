@@ -1,5 +1,6 @@
 /* io/infile.c - input files read whole, regular files only, with a cap. */
 #include "io/infile.h"
+#include "io/outdir.h"
 
 #include "kneeopt/status.h"
 
@@ -10,19 +11,6 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
-
-static const char *kind_of(mode_t m)
-{
-    if (S_ISDIR(m))
-        return "a directory";
-    if (S_ISFIFO(m))
-        return "a FIFO";
-    if (S_ISCHR(m) || S_ISBLK(m))
-        return "a device";
-    if (S_ISSOCK(m))
-        return "a socket";
-    return "not a regular file";
-}
 
 /* "has N bytes; WHAT may have at most MAX (M MiB)". */
 static int too_big(unsigned long long n, int more, size_t max, const char *what,
@@ -35,7 +23,7 @@ static int too_big(unsigned long long n, int more, size_t max, const char *what,
 
 static int refuse(mode_t m, const char *what, char *why, size_t whylen)
 {
-    snprintf(why, whylen, "is %s; %s must be a regular file", kind_of(m), what);
+    snprintf(why, whylen, "is %s; %s must be a regular file", ko_file_kind(m), what);
     return KO_ERR_IO;
 }
 

@@ -57,8 +57,8 @@ int ko_outdir_remove_orphans(const char *dir, const char *sub);
 int ko_file_starts_with(const char *path, const char *head);
 
 /* What a file that is not a regular one is, for messages: "a symbolic
- * link", "a directory", "a FIFO" or "not a regular file" (st_mode as
- * lstat gives it). */
+ * link", "a directory", "a FIFO", "a device", "a socket" or "not a
+ * regular file" (st_mode as stat or lstat gives it). */
 const char *ko_file_kind(unsigned mode);
 
 /* 1 if a and b name the same existing file (device and inode), else 0. */
