@@ -122,6 +122,35 @@ static void negative_length_is_rejected(void **state)
     expect_input_error(p, line, "ligament.length", "out of range");
 }
 
+/* Regression: a weight of 1e-306 let every frame "converge" at its
+ * initial guess (max |w_i F_i| <= 1e-9 held for any residual).  The
+ * pair tolerance / weight may accept at most 1e-4 in the equation's
+ * units; the message names the key that made the pair: the weight when
+ * it is not the model's own, else the tolerance.  The thesis problem's
+ * own pair (1e-9 / 1) passes, as every other test shows. */
+static void weights_that_accept_anything_are_refused(void **state)
+{
+    (void)state;
+    int line;
+    const char *p = edited("tinyw.yaml", "  weights: {Fr: 1,",
+                           "  weights: {Fr: 1e-306, Fpl: 1, tp: 5, tf: 600, "
+                           "tx: 600, ty: 5000, alpha: 600}",
+                           &line);
+    expect_input_error(p, line, "solver.weights.Fr", "accepts a residual of");
+    p = edited("tol.yaml", "  tolerance: 1e-9", "  tolerance: 0.01", &line);
+    expect_input_error(p, line, "solver.tolerance", "accepts a residual of");
+    /* the limit itself: 1e-4 / 1 passes, 1e-4 / 0.999 does not */
+    cli_result r =
+        cli_run("sweep", THESIS, "--set", "solver.tolerance=1e-4", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    r = cli_run("sweep", THESIS, "--set", "solver.tolerance=1e-4", "--set",
+                "solver.weights.Fpl=0.999", NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "--set solver.weights.Fpl"));
+    cli_free(&r);
+}
+
 static void too_few_spline_points_are_rejected(void **state)
 {
     (void)state;
@@ -431,6 +460,7 @@ int main(void)
         cmocka_unit_test(unknown_key_names_the_key_and_its_line),
         cmocka_unit_test(nan_is_rejected_with_its_key),
         cmocka_unit_test(negative_length_is_rejected),
+        cmocka_unit_test(weights_that_accept_anything_are_refused),
         cmocka_unit_test(too_few_spline_points_are_rejected),
         cmocka_unit_test(wrong_type_is_rejected),
         cmocka_unit_test(unknown_model_lists_the_models),

@@ -26,6 +26,10 @@
 #define KO_MAX_FRAMES 1000000
 /* Most values along one study axis. */
 #define KO_MAX_AXIS 10000
+/* Largest residual solver.tolerance / weight lets an equation keep at
+ * convergence, in the equation's units (N, cm, or none): the models'
+ * defaults keep 1e-9 (hinged) to 1e-6 (natural). */
+#define KO_MAX_ACCEPTED 1e-4
 
 /* Error at a node: "FILE:LINE: KEY: message". */
 int ko_ld_fail_at(loader *L, const ko_ynode *n, const char *key, int status,
@@ -945,6 +949,36 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
         if (st != KO_OK)
             goto fail;
         ko_solver_opts_resolve(&o, &p->solver);
+        /* A frame converges when every |w_i F_i| <= tolerance: each
+         * equation may keep a residual of tolerance / w_i in its own
+         * units (N, cm, ...).  Beyond KO_MAX_ACCEPTED that verdict says
+         * nothing (a weight of 1e-300 lets a frame converge wherever it
+         * starts), so such a pair is refused at the key that set it. */
+        for (int i = 0; i < p->cls->nx; i++) {
+            const double acc = p->solver.ftol / p->weights[i];
+            if (acc <= KO_MAX_ACCEPTED)
+                continue;
+            char k[96];
+            snprintf(k, sizeof k, "solver.weights.%s", p->cls->x_names[i]);
+            /* at the weight when it is not the model's own, else at the
+             * tolerance */
+            const ko_ynode *n =
+                p->weights[i] != w[i] ? ko_ynode_get(L.root, k) : NULL;
+            const char *key = k;
+            if (!n) {
+                key = "solver.tolerance";
+                n = ko_ynode_get(L.root, key);
+            }
+            st = ko_ld_fail_at(
+                &L, n, key, KO_ERR_RANGE,
+                "weight %g of %s's equation with solver.tolerance %g "
+                "accepts a residual of %g there (tolerance / weight); at "
+                "most %g makes convergence a verdict (raise the weight or "
+                "lower the tolerance)",
+                p->weights[i], p->cls->x_names[i], p->solver.ftol, acc,
+                KO_MAX_ACCEPTED);
+            goto fail;
+        }
     }
 
     if ((st = read_study(&L, p)) || (st = ko_ld_simulate(&L, p)) ||

@@ -60,7 +60,9 @@ static const key_row common_rows[] = {
     {"flexion.step", "deg", "yes", "flexion increment (> 0)"},
     {"solver.weights.NAME", "", "no",
      "weight of the residual of unknown NAME's equation (> 0); default: "
-     "the model's (for `hinged` the thesis's sensitivity-study weights)"},
+     "the model's (for `hinged` the thesis's sensitivity-study weights). "
+     "tolerance / weight, the residual the equation may keep, must be at "
+     "most 1e-4"},
     {"solver.initial_guess.NAME", "unit of NAME", "no",
      "initial guess of unknown NAME for the first frame; a force (N) is "
      "read at the model's reference load (hinged 1000 N, natural 250 N) "
