@@ -208,8 +208,11 @@ front_is_the_same_for_one_and_two_threads_and_after_a_kill(void **state)
     assert_true(WIFSIGNALED(st) && WTERMSIG(st) == SIGKILL);
     int before = log_lines(dk);
     assert_true(before > 2 && before < 6002);
-    char *none = read_in(dk, "pareto.csv");
-    assert_null(none); /* nothing half-written */
+    /* nothing half-written: pareto.csv, written after the first batch
+     * and at each refresh by rename, is absent or whole */
+    char *pk0 = read_in(dk, "pareto.csv");
+    assert_true(!pk0 || csv_is_whole(pk0, "index"));
+    free(pk0);
     assert_int_equal(run_optimize(dk, "2", "6000", 1), 0);
     char *pk = read_in(dk, "pareto.csv");
     assert_string_equal(p1, pk);

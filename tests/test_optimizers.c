@@ -187,7 +187,11 @@ static void kill_and_resume_as(const char *tag, const char *const *extra,
     assert_true(WIFSIGNALED(status));
     int at_kill = rounds_logged(dk);
     assert_true(at_kill >= rounds && at_kill < total);
-    assert_null(read_in(dk, "pareto.csv")); /* nothing half-written */
+    /* nothing half-written: pareto.csv, written after the first batch
+     * and at each refresh by rename, is absent or whole */
+    char *pk = read_in(dk, "pareto.csv");
+    assert_true(!pk || csv_is_whole(pk, "index"));
+    free(pk);
 
     const char *resume[32];
     int n = 0;

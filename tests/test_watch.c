@@ -122,6 +122,40 @@ static void outputs_are_refreshed_while_running(void **state)
     free(j);
 }
 
+/* Regression: the first refresh came a minute into the run, and
+ * `kneeopt report` of a run in its first minute failed ("pareto.csv:
+ * cannot open").  With the interval at an hour, pareto.csv must still
+ * appear after the first batch, and the report be made from it. */
+static void the_front_is_written_after_the_first_batch(void **state)
+{
+    (void)state;
+    char dir[300], html[340];
+    snprintf(dir, sizeof dir, "%s/young", tmpdir);
+    snprintf(html, sizeof html, "%s/young.html", tmpdir);
+    setenv("KNEEOPT_REFRESH_SECONDS", "3600", 1);
+    const char *a[] = {"optimize", DESIGN,      "-o", dir,  "--budget",
+                       "400000",   "--threads", "1",  "-q", NULL};
+    pid_t pid = spawn_kneeopt(a, NULL);
+    setenv("KNEEOPT_REFRESH_SECONDS", "0.2", 1);
+    free(wait_running(dir, pid));
+    char *pareto = NULL;
+    for (int i = 0; i < 4000 && !pareto; i++) {
+        pareto = read_in(dir, "pareto.csv");
+        if (!pareto) {
+            assert_int_equal(waitpid(pid, NULL, WNOHANG), 0);
+            sleep_ms(5);
+        }
+    }
+    assert_non_null(pareto);
+    assert_true(!strncmp(pareto, "index,", 6));
+    free(pareto);
+    cli_result r = cli_run("report", dir, "-o", html, "-q", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    kill(pid, SIGINT);
+    assert_int_equal(wait_exit(pid), 130);
+}
+
 static void sighup_stops_cleanly_like_sigint(void **state)
 {
     (void)state;
@@ -390,6 +424,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(outputs_are_refreshed_while_running),
+        cmocka_unit_test(the_front_is_written_after_the_first_batch),
         cmocka_unit_test(sighup_stops_cleanly_like_sigint),
         cmocka_unit_test(run_json_says_interrupted_after_a_kill_9),
         cmocka_unit_test(

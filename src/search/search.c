@@ -1511,11 +1511,13 @@ static int search_locked(ko_problem *p, const ko_search_opts *o,
 
     const int nv = r->d->nvars;
     batch[0].nvars = batch[1].nvars = nv;
-    double last_refresh = ko_now();
-    /* the outputs so far, every refresh seconds, between batches: the
-     * evaluator never waits for them.  A refresh re-evaluates the front
-     * (as the final write does), so with a large front it is spaced out
-     * to at most a twentieth of the run's time. */
+    /* the outputs so far, after the first batch (so that `kneeopt report`
+     * of a run in its first minute finds a pareto.csv) and then every
+     * refresh seconds, between batches: the evaluator never waits for
+     * them.  A refresh re-evaluates the front (as the final write does),
+     * so with a large front it is spaced out to at most a twentieth of
+     * the run's time. */
+    double last_refresh = -HUGE_VAL;
     double refresh = o->refresh_seconds > 0 ? o->refresh_seconds : 60.0,
            refresh_cost = 0.0;
     int finished = 0, cur = 0;

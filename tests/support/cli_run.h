@@ -76,6 +76,30 @@ static inline int csv_column(const char *header, const char *name)
     return -1;
 }
 
+/* 1 when text is a whole CSV file: it starts with `first_field,`, ends
+ * with a newline, and every line has as many commas as the header (the
+ * files checked have no quoted fields); 0 otherwise. */
+static inline int csv_is_whole(const char *text, const char *first_field)
+{
+    size_t len = strlen(text), ff = strlen(first_field);
+    if (len == 0 || text[len - 1] != '\n' || strncmp(text, first_field, ff) ||
+        text[ff] != ',')
+        return 0;
+    int commas = -1, c = 0;
+    for (const char *q = text; *q; q++) {
+        if (*q == ',')
+            c++;
+        if (*q == '\n') {
+            if (commas < 0)
+                commas = c;
+            if (c != commas)
+                return 0;
+            c = 0;
+        }
+    }
+    return 1;
+}
+
 static inline char *slurp_file(const char *path)
 {
     FILE *f = fopen(path, "rb");
