@@ -271,7 +271,17 @@ typedef struct run_dir {
 /* A search of a copy of hinge_design.yaml (2-deg frames) whose name and
  * output directory hold characters that must be escaped in HTML: budget
  * designs of algorithm (NULL: Sobol). */
+static void make_run_set(run_dir *r, const char *budget, const char *algorithm,
+                         const char *set);
+
 static void make_run_of(run_dir *r, const char *budget, const char *algorithm)
+{
+    make_run_set(r, budget, algorithm, NULL);
+}
+
+/* As make_run_of, the problem loaded with --set SET (NULL: none). */
+static void make_run_set(run_dir *r, const char *budget, const char *algorithm,
+                         const char *set)
 {
     make_tmpdir(r->tmp, sizeof r->tmp);
     assert_true(r->tmp[0] != '\0');
@@ -292,7 +302,8 @@ static void make_run_of(run_dir *r, const char *budget, const char *algorithm)
     snprintf(r->dir, sizeof r->dir, "%s/run <i>&'q", r->tmp);
     cli_result res = cli_run("optimize", r->problem, "-o", r->dir, "--budget",
                              budget, "--quiet", "--algorithm",
-                             algorithm ? algorithm : "sobol", NULL);
+                             algorithm ? algorithm : "sobol",
+                             set ? "--set" : NULL, set, NULL);
     assert_int_equal(res.status, 0);
     cli_free(&res);
 }
@@ -347,6 +358,53 @@ static void report_embeds_the_front_escaped(void **state)
     assert_int_equal(ko_jscan_get(data, strlen(data), "cloud", &b, &e), 0);
     assert_true(strncmp(data + b, "{\"rows\":120,", 12) == 0);
     free(csv);
+    free(data);
+    free(html);
+    assert_int_equal(remove_tmpdir(r.tmp), 0);
+}
+
+/* Regression: a search run with --set was reported from its problem
+ * file without the overrides: a warning that the problem had changed,
+ * and every Pareto design swept again on the file's own frames.
+ * run.json now lists the run's "sets" and the report applies them: here
+ * flexion.step=3 makes 31 frames (0..90 deg) where the file's step of 2
+ * deg makes 46, so each curve must have 31 points, with no warning. */
+static void report_applies_the_runs_set_options(void **state)
+{
+    (void)state;
+    run_dir r;
+    make_run_set(&r, "40", NULL, "flexion.step=3");
+    char out[320], rj[320];
+    snprintf(out, sizeof out, "%s/report.html", r.tmp);
+    snprintf(rj, sizeof rj, "%s/run.json", r.dir);
+    char *run = slurp_file(rj);
+    assert_non_null(run);
+    assert_non_null(strstr(run, "\"sets\": [\"flexion.step=3\"]"));
+    cli_result res = cli_run("report", r.dir, "-o", out, "--quiet", NULL);
+    assert_int_equal(res.status, 0);
+    assert_string_equal(res.err, "");
+    cli_free(&res);
+    char *html = slurp_file(out);
+    assert_non_null(html);
+    char *data = data_block(html);
+    assert_non_null(data);
+    const char *c = strstr(data, "\"c\":[[");
+    assert_non_null(c);
+    size_t points = 1;
+    for (c += 6; *c && *c != ']'; c++)
+        points += *c == ',';
+    assert_int_equal(points, 31);
+    /* an item that is not a string is a damaged record, exit 2 */
+    int line = 0;
+    char *bad = edit_line(run, "  \"sets\":", "  \"sets\": [3],", &line);
+    assert_int_not_equal(line, 0);
+    write_file(rj, bad);
+    res = cli_run("report", r.dir, "-o", out, "--quiet", NULL);
+    assert_int_equal(res.status, 2);
+    assert_non_null(strstr(res.err, "\"sets\" item 1 is not a string"));
+    cli_free(&res);
+    free(bad);
+    free(run);
     free(data);
     free(html);
     assert_int_equal(remove_tmpdir(r.tmp), 0);
@@ -1125,6 +1183,7 @@ int main(void)
         cmocka_unit_test(animate_reads_set_as_sweep_does),
         cmocka_unit_test(report_names_a_simulate_directory),
         cmocka_unit_test(report_reads_an_optimizers_store),
+        cmocka_unit_test(report_applies_the_runs_set_options),
     };
     const struct CMUnitTest store_tests[] = {
         cmocka_unit_test(report_reads_the_store_as_the_csv),

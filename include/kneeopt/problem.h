@@ -51,6 +51,10 @@ typedef struct ko_study_def {
 
 typedef struct ko_problem {
     char *path;                /* the file it was read from */
+    char **sets;               /* the nsets --set strings applied to it,
+                                  "KEY=VALUE", in order (run.json keeps
+                                  them, so a report loads the same) */
+    size_t nsets;
     char name[64];             /* `name:`, or the file's base name */
     const ko_model_class *cls; /* `model:` */
     void *params;              /* cls->params_size bytes, all filled */

@@ -793,6 +793,15 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
         goto fail;
     }
     strcpy(p->path, path);
+    if (nsets && !(p->sets = calloc(nsets, sizeof *p->sets))) {
+        st = KO_ERR_NOMEM;
+        goto fail;
+    }
+    for (size_t i = 0; i < nsets; i++, p->nsets++)
+        if (!(p->sets[i] = strdup(sets[i]))) {
+            st = KO_ERR_NOMEM;
+            goto fail;
+        }
 
     if ((st = ko_ld_string(&L, "model", 1, &s)))
         goto fail;

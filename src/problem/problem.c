@@ -114,6 +114,9 @@ void ko_problem_destroy(ko_problem *p)
     ko_sim_def_destroy(p->sim);
     free(p->theta);
     free(p->params);
+    for (size_t i = 0; i < p->nsets; i++)
+        free(p->sets[i]);
+    free(p->sets);
     free(p->path);
     free(p);
 }

@@ -193,6 +193,33 @@ int ko_jscan_get(const char *text, size_t len, const char *key, size_t *b,
     }
 }
 
+int ko_jscan_item(const char *text, size_t b, size_t e, size_t k, size_t *ib,
+                  size_t *ie)
+{
+    js j = {text, e, b, 0};
+    ws(&j);
+    if (j.i >= e || text[j.i] != '[')
+        return -1;
+    j.i++;
+    for (size_t n = 0;; n++) {
+        ws(&j);
+        if (j.i >= e || text[j.i] == ']')
+            return -1;
+        size_t vb = j.i;
+        if (value(&j))
+            return -1;
+        if (n == k) {
+            *ib = vb;
+            *ie = j.i;
+            return 0;
+        }
+        ws(&j);
+        if (j.i >= e || text[j.i] != ',')
+            return -1;
+        j.i++;
+    }
+}
+
 int ko_jscan_string(const char *text, size_t b, size_t e, char *out,
                     size_t outlen)
 {

@@ -17,5 +17,10 @@ int ko_jscan_get(const char *text, size_t len, const char *key, size_t *b,
  * or too long. */
 int ko_jscan_string(const char *text, size_t b, size_t e, char *out,
                     size_t outlen);
+/* In a checked text, the array value [b, e): its element k as the byte
+ * range [*ib, *ie); returns 0, or -1 if not an array or k is past its
+ * end. */
+int ko_jscan_item(const char *text, size_t b, size_t e, size_t k, size_t *ib,
+                  size_t *ie);
 
 #endif

@@ -582,6 +582,16 @@ static int is_regular(const char *path)
     return stat(path, &sb) == 0 && S_ISREG(sb.st_mode);
 }
 
+/* Does the command line [s, s + n) of run.json hold a --set (or --set=)? */
+static int has_set_option(const char *s, size_t n)
+{
+    for (size_t i = 0; i + 6 <= n; i++)
+        if (!memcmp(s + i, " --set", 6) &&
+            (i + 6 == n || s[i + 6] == ' ' || s[i + 6] == '='))
+            return 1;
+    return 0;
+}
+
 int ko_report_dir_kind(const char *dir)
 {
     struct stat sb;
@@ -876,7 +886,8 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
     char *runp = path_join(dir, "run.json"), *parp = path_join(dir, "pareto.csv");
     char *evp = path_join(dir, "evaluations.csv");
     char *binp = path_join(dir, "evaluations.bin");
-    char *text = NULL, *probpath = NULL;
+    char *text = NULL, *probpath = NULL, **sets = NULL;
+    size_t nsets_held = 0;
     front_row *rows = NULL;
     size_t nrows = 0;
     ko_cloud cl;
@@ -943,12 +954,51 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
         st = KO_ERR_INPUT;
         goto done;
     }
-    if ((st = ko_problem_load(probpath, NULL, 0, &p, err, errlen)) != KO_OK) {
+    /* the --set overrides of the run (run.json's "sets"), applied again */
+    size_t nsets = 0;
+    if (ko_jscan_get(text, len, "sets", &b, &e) == 0) {
+        size_t ib, ie;
+        while (ko_jscan_item(text, b, e, nsets, &ib, &ie) == 0)
+            nsets++;
+        if (nsets && !(sets = calloc(nsets, sizeof *sets))) {
+            st = KO_ERR_NOMEM;
+            goto done;
+        }
+        for (size_t k = 0; k < nsets; k++) {
+            ko_jscan_item(text, b, e, k, &ib, &ie);
+            if (!(sets[k] = malloc(ie - ib + 1))) {
+                st = KO_ERR_NOMEM;
+                goto done;
+            }
+            nsets_held = k + 1;
+            if (ko_jscan_string(text, ib, ie, sets[k], ie - ib + 1) != 0) {
+                snprintf(err, errlen,
+                         "%s: \"sets\" item %zu is not a string: not a run "
+                         "record",
+                         runp, k + 1);
+                st = KO_ERR_PARSE;
+                goto done;
+            }
+        }
+    } else if (ko_jscan_get(text, len, "command", &b, &e) == 0 &&
+               has_set_option(text + b, e - b)) {
+        snprintf(info->note, sizeof info->note,
+                 "the run was made with --set (see run.json's command), "
+                 "which its run.json (an older kneeopt's) does not list: "
+                 "curves and animation are of %s without them",
+                 probpath);
+    }
+    if ((st = ko_problem_load(probpath, (const char *const *)sets, nsets, &p,
+                              err, errlen)) != KO_OK) {
         if (!problem && !is_regular(probpath)) {
             snprintf(err, errlen,
                      "%s names the problem file %s, which is not found (from "
                      "here, nor from %s): give it with --problem FILE",
                      runp, named, dir);
+        } else if (nsets && !strncmp(err, "--set ", 6)) {
+            size_t l = strlen(err);
+            snprintf(err + l, errlen - l, " (a --set of the run, from %s)",
+                     runp);
         }
         st = st == KO_ERR_NOMEM ? st : KO_ERR_INPUT;
         goto done;
@@ -963,7 +1013,7 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
         char hash[64], mine[32];
         snprintf(mine, sizeof mine, "%016llx", p->hash);
         if (ko_jscan_string(text, b, e, hash, sizeof hash) == 0 &&
-            strcmp(hash, mine))
+            strcmp(hash, mine) && !info->note[0])
             snprintf(info->note, sizeof info->note,
                      "%s has changed since the run (hash %s, the run's %s): "
                      "curves and animation are of the problem as it is now",
@@ -1167,6 +1217,9 @@ done:
     free(check_index);
     free(check_v);
     free(rows);
+    for (size_t k = 0; k < nsets_held; k++)
+        free(sets[k]);
+    free(sets);
     free(text);
     free(probpath);
     free(runp);

@@ -609,6 +609,13 @@ static int write_run_json(run *r, const char *status, double seconds, double hv)
         fprintf(f, "%s", i ? ", " : "");
         ko_json_str(f, r->o->options[i]);
     }
+    /* the --set overrides the problem was loaded with: `kneeopt report`
+     * loads it with them again */
+    fprintf(f, "],\n  \"sets\": [");
+    for (size_t i = 0; i < r->p->nsets; i++) {
+        fprintf(f, "%s", i ? ", " : "");
+        ko_json_str(f, r->p->sets[i]);
+    }
     fprintf(f, "],\n");
     if (r->pc->write_json)
         r->pc->write_json(r->prop, f);
