@@ -501,7 +501,8 @@ static int outputs(const void *self, const ko_frame_ctx *ctx, const double *x,
  * misled by the surface's concave stretches), then Newton on the spline
  * parameter within a sample interval of it.  Returns 0, or 1 when the
  * closest point is an end of the surface (no verdict beyond an end). */
-static int nearest_sample(const hinged *h, const double *q, int lo, int hi)
+static int nearest_sample(const hinged *h, const double *q, int lo, int hi,
+                          double *d2min)
 {
     int best = lo;
     double bd = HUGE_VAL;
@@ -513,38 +514,52 @@ static int nearest_sample(const hinged *h, const double *q, int lo, int hi)
             best = k;
         }
     }
+    *d2min = bd;
     return best;
 }
 
-static int femoral_distance(const hinged *h, const double *q, int *hint,
-                            double *d)
+/* The femoral sample nearest q, searched in a window of two control
+ * intervals around *hint (the last one: neighbouring patellar points have
+ * neighbouring nearest points), the whole surface when the nearest falls
+ * on the window's edge or there is no hint; *hint becomes it. */
+static int femoral_nearest(const hinged *h, const double *q, int *hint,
+                           double *d2min)
 {
-    /* neighbouring patellar points have neighbouring nearest points: a
-     * window of two control intervals around the last one, the whole
-     * surface when the nearest falls on the window's edge */
     enum { WIN = 2 * PEN_PER_F };
     int best;
     if (*hint >= 0) {
         int lo = *hint > WIN ? *hint - WIN : 0;
         int hi = *hint + WIN < h->nfs - 1 ? *hint + WIN : h->nfs - 1;
-        best = nearest_sample(h, q, lo, hi);
+        best = nearest_sample(h, q, lo, hi, d2min);
         if ((best == lo && lo > 0) || (best == hi && hi < h->nfs - 1))
-            best = nearest_sample(h, q, 0, h->nfs - 1);
+            best = nearest_sample(h, q, 0, h->nfs - 1, d2min);
     } else {
-        best = nearest_sample(h, q, 0, h->nfs - 1);
+        best = nearest_sample(h, q, 0, h->nfs - 1, d2min);
     }
     *hint = best;
-    /* clearly on the patella's side of the nearest sample's tangent
-     * (the spline lies within a sample interval's sag of it): no
-     * refinement needed, no overlap here */
-    {
-        const double dx = q[0] - h->fs[2 * best], dy = q[1] - h->fs[2 * best + 1];
-        const double da = dx * h->fn[2 * best] + dy * h->fn[2 * best + 1];
-        if (da > 0.05) {
-            *d = da;
-            return 0;
-        }
-    }
+    return best;
+}
+
+/* The distance of q from the tangent of femoral sample `best`, positive on
+ * the patella's side. */
+static double tangent_distance(const hinged *h, const double *q, int best)
+{
+    const double dx = q[0] - h->fs[2 * best], dy = q[1] - h->fs[2 * best + 1];
+    return dx * h->fn[2 * best] + dy * h->fn[2 * best + 1];
+}
+
+/* Clearly on the patella's side of the nearest sample's tangent (the
+ * spline lies within a sample interval's sag of it): no refinement. */
+#define PEN_CLEAR 0.05 /* cm */
+
+/* Newton on the spline parameter within a sample interval of sample
+ * `best`: the signed distance at the closest point found (femoral_distance's
+ * returns).  An iteration that leaves u unchanged (a nonzero u: equal
+ * doubles are then the same bits) has reached the iteration's fixed point:
+ * the remaining ones would repeat it, so they are skipped. */
+static int femoral_refine(const hinged *h, const double *q, int best,
+                          double *d)
+{
     const double tmax = ko_spline_tmax(h->fem), h1 = 1.0 / PEN_PER_F;
     const double lo = fmax(0.0, (best - 1) * h1), hi = fmin(tmax, (best + 1) * h1);
     double u = best * h1, F[2], F1[2], F2[2];
@@ -556,7 +571,10 @@ static int femoral_distance(const hinged *h, const double *q, int *hint,
         double gp = F1[0] * F1[0] + F1[1] * F1[1] + r[0] * F2[0] + r[1] * F2[1];
         if (!(gp > 0.0))
             gp = F1[0] * F1[0] + F1[1] * F1[1];
-        u = fmin(hi, fmax(lo, u - g / gp));
+        const double un = fmin(hi, fmax(lo, u - g / gp));
+        if (un == u && un != 0.0)
+            break;
+        u = un;
     }
     if (u <= 0.0 || u >= tmax || ko_spline_eval_inline(h->fem, u, F, F1, NULL))
         return 1;
@@ -564,30 +582,107 @@ static int femoral_distance(const hinged *h, const double *q, int *hint,
     return 0;
 }
 
-/* Depth (cm, > 0 inside) of the patellar point at parameter t, or -HUGE_VAL
- * where there is no verdict. */
-static double depth_at(const hinged *h, const double *x, double ct, double st,
-                       double ca, double sa, double t, const double *P0,
-                       int *hint)
+static int femoral_distance(const hinged *h, const double *q, int *hint,
+                            double *d)
 {
-    double P[2], w[2], q[2], d;
-    if (P0) {
-        P[0] = P0[0];
-        P[1] = P0[1];
-    } else if (ko_spline_eval_inline(h->pat, t, P, NULL, NULL) != KO_OK) {
-        return -HUGE_VAL;
+    double d2;
+    const int best = femoral_nearest(h, q, hint, &d2);
+    const double da = tangent_distance(h, q, best);
+    if (da > PEN_CLEAR) {
+        *d = da;
+        return 0;
     }
+    return femoral_refine(h, q, best, d);
+}
+
+/* q (femoral frame) of the patellar point P (patellar frame). */
+static void patellar_to_femoral(const hinged *h, const double *x, double ct,
+                                double st, double ca, double sa,
+                                const double *P, double *q)
+{
+    double w[2];
     ko_rot(ca, sa, P, w);
     w[0] += x[KO_HX_TX] - h->p.hinge[0];
     w[1] += x[KO_HX_TY] - h->p.hinge[1];
     q[0] = ct * w[0] - st * w[1]; /* R(theta)^T w (see ko_rot) */
     q[1] = st * w[0] + ct * w[1];
+}
+
+/* Depth (cm, > 0 inside) of the patellar point at parameter t, or -HUGE_VAL
+ * where there is no verdict. */
+static double depth_at(const hinged *h, const double *x, double ct, double st,
+                       double ca, double sa, double t, int *hint)
+{
+    double P[2], q[2], d;
+    if (ko_spline_eval_inline(h->pat, t, P, NULL, NULL) != KO_OK)
+        return -HUGE_VAL;
+    patellar_to_femoral(h, x, ct, st, ca, sa, P, q);
     return femoral_distance(h, q, hint, &d) == 0 ? -d : -HUGE_VAL;
+}
+
+/*
+ * For u within a sample interval of femoral sample j (|u - u_j| <= h,
+ * h = 1 / PEN_PER_F, as femoral_refine's u), bounds on how far the tangent
+ * at F(u) can be from sample j's: *turn on the angle between the normals
+ * (rad), *sag on the distance of F_j from the tangent at F(u) (cm).  On a
+ * sample interval [u_m, u_m + h], inside one cubic segment, F'' is linear,
+ * so |F''| <= K2 = the larger of its ends' norms, and |F'| >= min of its
+ * ends' - K2 h / 2.  The normal turns by at most h K2 / min |F'| (dphi/du
+ * <= |F''| / |F'|); (F_j - F(u)) . n(u), a Taylor remainder, is at most
+ * K2 h^2 / 2.  At a knot an end's values are the next segment's, which the
+ * C2 spline matches up to rounding: K2 is inflated by 1e-6 relative and
+ * 1e-9 absolute for that, the bounds by as much again.  Returns 0, or 1
+ * when there is no bound (|F'| may vanish, a value is not finite).
+ */
+static int tangent_bound(const hinged *h, int j, double *turn, double *sag)
+{
+    const double hh = 1.0 / PEN_PER_F, tmax = ko_spline_tmax(h->fem);
+    double g[3], f2q[3];
+    const int m0 = j > 0 ? -1 : 0, m1 = j + 1 < h->nfs ? 1 : 0;
+    for (int m = m0; m <= m1; m++) {
+        double F[2], F1[2], F2[2];
+        const double u = (j + m) * hh;
+        if (ko_spline_eval_inline(h->fem, u < tmax ? u : tmax, F, F1, F2))
+            return 1;
+        g[m + 1] = ko_norm2(F1);
+        f2q[m + 1] = F2[0] * F2[0] + F2[1] * F2[1];
+    }
+    double k2 = 0.0, k1 = HUGE_VAL;
+    for (int m = m0; m < m1; m++) { /* the intervals [j + m, j + m + 1] */
+        const double a = f2q[m + 1] > f2q[m + 2] ? f2q[m + 1] : f2q[m + 2];
+        const double gm = g[m + 1] < g[m + 2] ? g[m + 1] : g[m + 2];
+        const double k2m = sqrt(a) * (1.0 + 1e-6) + 1e-9;
+        const double k1m = (gm - 0.5 * k2m * hh) * (1.0 - 1e-6);
+        if (!(k1m > 0.0 && k2m < HUGE_VAL)) /* also a NaN */
+            return 1;
+        k2 = k2m > k2 ? k2m : k2;
+        k1 = k1m < k1 ? k1m : k1;
+    }
+    if (!(k1 < HUGE_VAL)) /* a surface of one sample */
+        return 1;
+    *turn = hh * k2 / k1 * (1.0 + 1e-6) + 1e-12;
+    *sag = 0.5 * k2 * hh * hh * (1.0 + 1e-6) + 1e-9;
+    return 0;
 }
 
 /* The deepest point of the patellar surface on the femur's bone side:
  * sampled 4 times a control interval, the deepest sample refined by a
- * parabola through it and its neighbours. */
+ * parabola through it and its neighbours.
+ *
+ * A sample's depth is minus its distance from the femoral surface: minus
+ * the distance from the nearest femoral sample's tangent when that is
+ * above PEN_CLEAR, else minus the distance Newton finds within a sample
+ * interval of it (femoral_distance).  Only the deepest sample and its two
+ * neighbours enter the result, so the Newton refinement of the others is
+ * put off while a bound shows they cannot be the deepest: for u within a
+ * sample interval of femoral sample j, the distance from the tangent at
+ * F(u) is at least da - |q - F_j| turn_j - sag_j (tangent_bound, with a
+ * margin for rounding),
+ * so a sample whose bound is below the deepest depth known is never the
+ * deepest.  The result is the one refining every sample gives, bit for
+ * bit (tests/test_hinged.c keeps that algorithm and compares). */
+enum { PEN_MAXP = (KO_MAX_SPLINE_POINTS - 1) * PEN_PER_P + 1 };
+
 static double penetration(const void *self, const ko_frame_ctx *ctx,
                           const double *x)
 {
@@ -595,28 +690,79 @@ static double penetration(const void *self, const ko_frame_ctx *ctx,
     const double ca = cos(x[KO_HX_ALPHA] * DEG), sa = sin(x[KO_HX_ALPHA] * DEG);
     const double ct = ctx->c[C_COS], st = ctx->c[C_SIN];
     const double hs = 1.0 / PEN_PER_P;
-    double worst = -HUGE_VAL, dm = -HUGE_VAL, dp = -HUGE_VAL, prev = -HUGE_VAL;
-    int best = -1, hint = -1, hbest = -1;
-    for (int k = 0; k < h->nps; k++) {
-        double dk = depth_at(h, x, ct, st, ca, sa, k * hs, h->ps + 2 * k, &hint);
-        if (k == best + 1 && best >= 0)
-            dp = dk;
-        if (dk > worst) {
-            worst = dk;
-            best = k;
-            hbest = hint;
-            dm = prev;
-            dp = -HUGE_VAL;
+    const int n = h->nps;
+    double q[PEN_MAXP][2], val[PEN_MAXP];
+    int near[PEN_MAXP];
+    unsigned char open[PEN_MAXP]; /* val is only an upper bound */
+    double top = -HUGE_VAL;       /* the deepest exact depth so far */
+    int hint = -1, nopen = 0;
+
+    for (int k = 0; k < n; k++) {
+        double d2, d;
+        patellar_to_femoral(h, x, ct, st, ca, sa, h->ps + 2 * k, q[k]);
+        const int j = femoral_nearest(h, q[k], &hint, &d2);
+        const double da = tangent_distance(h, q[k], j);
+        near[k] = j;
+        open[k] = 0;
+        if (da > PEN_CLEAR) {
+            val[k] = -da;
+        } else {
+            double turn, sag;
+            const double lb = tangent_bound(h, j, &turn, &sag)
+                                  ? -HUGE_VAL
+                                  : da - sqrt(d2) * turn - sag;
+            if (lb > 0.0) {
+                val[k] = -lb;
+                open[k] = 1;
+                nopen++;
+                continue;
+            }
+            val[k] = femoral_refine(h, q[k], j, &d) == 0 ? -d : -HUGE_VAL;
         }
-        prev = dk;
+        if (val[k] > top)
+            top = val[k];
     }
-    if (best > 0 && best + 1 < h->nps && dm > -HUGE_VAL && dp > -HUGE_VAL) {
-        const double den = dm - 2.0 * worst + dp;
-        if (den < 0.0) {
-            double off = 0.5 * (dm - dp) / den; /* in samples, |off| <= 1/2 */
-            double dr =
-                depth_at(h, x, ct, st, ca, sa, (best + off) * hs, NULL, &hbest);
-            worst = fmax(worst, dr);
+    /* refine the open samples whose bound reaches the deepest exact depth,
+     * highest bound first, until none does */
+    while (nopen > 0) {
+        int kb = -1;
+        for (int k = 0; k < n; k++)
+            if (open[k] && (kb < 0 || val[k] > val[kb]))
+                kb = k;
+        if (val[kb] < top)
+            break;
+        double d;
+        open[kb] = 0;
+        nopen--;
+        val[kb] = femoral_refine(h, q[kb], near[kb], &d) == 0 ? -d : -HUGE_VAL;
+        if (val[kb] > top)
+            top = val[kb];
+    }
+    /* the first sample at the deepest depth (none when every depth is
+     * -HUGE_VAL or NaN), as a scan keeping the first strict maximum finds */
+    int best = -1;
+    for (int k = 0; k < n && top > -HUGE_VAL; k++)
+        if (!open[k] && val[k] == top) {
+            best = k;
+            break;
+        }
+    double worst = top;
+    if (best > 0 && best + 1 < n) {
+        for (int k = best - 1; k <= best + 1; k += 2)
+            if (open[k]) {
+                double d;
+                open[k] = 0;
+                val[k] = femoral_refine(h, q[k], near[k], &d) == 0 ? -d : -HUGE_VAL;
+            }
+        const double dm = val[best - 1], dp = val[best + 1];
+        if (dm > -HUGE_VAL && dp > -HUGE_VAL) {
+            const double den = dm - 2.0 * worst + dp;
+            if (den < 0.0) {
+                double off = 0.5 * (dm - dp) / den; /* in samples, |off| <= 1/2 */
+                int hbest = near[best];
+                double dr = depth_at(h, x, ct, st, ca, sa, (best + off) * hs, &hbest);
+                worst = fmax(worst, dr);
+            }
         }
     }
     return worst > 0.0 ? worst : 0.0;
