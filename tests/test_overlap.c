@@ -206,7 +206,7 @@ static void compare_at(const ko_model *m, const ref *r, double theta,
 }
 
 /* The solved sweep of params p (every 5 deg), each pose also moved by up to
- * 0.3 cm and 4 deg: overlaps of every depth, near contact and clear gaps. */
+ * 0.002, 0.03, 0.3 and 1.5 cm and 4 deg (20 at the most): overlaps of every depth, near contact and clear gaps. */
 static void compare_design(const ko_hinged_params *p, uint64_t *seed, tally *t)
 {
     ko_model *m = NULL;
@@ -229,14 +229,14 @@ static void compare_design(const ko_hinged_params *p, uint64_t *seed, tally *t)
         if (!fr[i].converged)
             continue;
         compare_at(m, &r, theta[i], x, t);
-        for (int j = 0; j < 18; j++) {
+        for (int j = 0; j < 24; j++) {
             double y[KO_MAX_X];
             memcpy(y, x, sizeof y);
-            /* tiny, small and large moves */
-            const double s = j < 6 ? 0.002 : j < 12 ? 0.03 : 0.3;
+            /* tiny, small, large and far moves */
+            const double s = j < 6 ? 0.002 : j < 12 ? 0.03 : j < 18 ? 0.3 : 1.5;
             y[KO_HX_TX] += s * (2.0 * urand(seed) - 1.0);
             y[KO_HX_TY] += s * (2.0 * urand(seed) - 1.0);
-            y[KO_HX_ALPHA] += (s / 0.3) * 4.0 * (2.0 * urand(seed) - 1.0);
+            y[KO_HX_ALPHA] += fmin(s / 0.3, 5.0) * 4.0 * (2.0 * urand(seed) - 1.0);
             compare_at(m, &r, theta[i], y, t);
         }
     }
