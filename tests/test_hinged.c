@@ -204,6 +204,59 @@ static void hinged_residual_refuses_states_off_the_splines(void **state)
     ko_model_destroy(m);
 }
 
+/* The outputs at a state reuse the cos and sin of alpha of the residual's
+ * last evaluation when it was at that state (a per-thread memo, vec2.h):
+ * they must be the same bits whatever was evaluated before, and the
+ * contact point the one computed here from the spline and libm directly
+ * (the same operations in the same order: exact). */
+static void hinged_outputs_do_not_depend_on_the_last_residual(void **state)
+{
+    (void)state;
+    ko_model *m = thesis_model();
+    ko_frame_ctx ctx;
+    uint64_t seed = 0x2545F4914F6CDD1Dull;
+    ko_hinged_params p;
+    ko_spline *pat = NULL;
+    ko_hinged_params_thesis(&p);
+    assert_int_equal(ko_spline_create(p.patella, p.n_patella, &pat), KO_OK);
+    assert_int_equal(ko_model_frame(m, 40.0, 1000.0, &ctx), 0);
+    for (int k = 0; k < 200; k++) {
+        double x[7] = {300.0, 1200.0, 2.0 + 6.0 * urand(&seed),
+                       7.0 + 2.0 * urand(&seed), -1.5 + urand(&seed),
+                       9.0 + urand(&seed), -40.0 + 120.0 * urand(&seed)};
+        if (k == 0)
+            x[6] = 0.0;
+        if (k == 1)
+            x[6] = -0.0;
+        double y[7], f[7], o_fresh[KO_MAX_OUT], o_hit[KO_MAX_OUT];
+        double o_stale[KO_MAX_OUT];
+        memcpy(y, x, sizeof y);
+        y[6] = k == 0 ? -0.0 : k == 1 ? 0.0 : x[6] + 7.0;
+        /* the memo holds y's alpha */
+        assert_int_equal(m->cls->residual(m->self, &ctx, y, f, NULL), 0);
+        assert_int_equal(m->cls->outputs(m->self, &ctx, x, o_fresh), 0);
+        /* the memo holds x's alpha */
+        assert_int_equal(m->cls->residual(m->self, &ctx, x, f, NULL), 0);
+        assert_int_equal(m->cls->outputs(m->self, &ctx, x, o_hit), 0);
+        /* the memo holds x's alpha, the outputs are asked at y */
+        assert_int_equal(m->cls->outputs(m->self, &ctx, y, o_stale), 0);
+        assert_memory_equal(o_fresh, o_hit, KO_HINGED_NOUT * sizeof(double));
+        double P[2];
+        for (int j = 0; j < 2; j++) {
+            const double *z = j ? y : x, *o = j ? o_stale : o_hit;
+            const double ca = cos(z[6] * (KO_PI / 180.0));
+            const double sa = sin(z[6] * (KO_PI / 180.0));
+            assert_int_equal(ko_spline_eval(pat, z[2], P, NULL, NULL), KO_OK);
+            const double cx = (ca * P[0] + sa * P[1]) + z[4];
+            const double cy = (-sa * P[0] + ca * P[1]) + z[5];
+            assert_memory_equal(&cx, &o[KO_HO_CP_X], sizeof cx);
+            assert_memory_equal(&cy, &o[KO_HO_CP_Y], sizeof cy);
+        }
+    }
+    ko_spline_destroy(pat);
+    ko_model_destroy(m);
+}
+
 static void param_address_resolves_scalars_and_point_coordinates(void **state)
 {
     (void)state;
@@ -230,6 +283,7 @@ int main(void)
         cmocka_unit_test(hinged_forces_scale_linearly_with_quadriceps_force),
         cmocka_unit_test(hinged_rejects_invalid_parameters),
         cmocka_unit_test(hinged_residual_refuses_states_off_the_splines),
+        cmocka_unit_test(hinged_outputs_do_not_depend_on_the_last_residual),
         cmocka_unit_test(param_address_resolves_scalars_and_point_coordinates),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

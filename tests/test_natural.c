@@ -361,6 +361,66 @@ moment_arms_agree_without_a_tubercle_and_differ_with_one(void **state)
     }
 }
 
+/* The outputs at a state reuse the cos and sin of alpha and beta of the
+ * residual's last evaluation when it was at that state (a per-thread
+ * memo, vec2.h): they must be the same bits whatever was evaluated
+ * before, and the PF contact point the one computed here from the
+ * parameters and libm directly (the same operations in the same order:
+ * exact). */
+static void natural_outputs_do_not_depend_on_the_last_residual(void **state)
+{
+    (void)state;
+    ko_natural_params p;
+    ko_natural_params_thesis(&p);
+    ko_model *m = model_of(&p);
+    ko_frame_ctx ctx;
+    const double k = 3.14159265358979323846 / 180.0;
+    uint64_t seed = 0x2545F4914F6CDD1Dull;
+    assert_int_equal(ko_model_frame(m, 40.0, 250.0, &ctx), 0);
+    for (int i = 0; i < 200; i++) {
+        double x[N] = {300.0,
+                       400.0,
+                       p.pat_length * urand(&seed),
+                       -2.0 + 4.0 * urand(&seed),
+                       -2.0 + 4.0 * urand(&seed),
+                       250.0 + 100.0 * urand(&seed),
+                       120.0 + 100.0 * urand(&seed),
+                       -60.0 + 120.0 * urand(&seed),
+                       -60.0 + 120.0 * urand(&seed)};
+        if (i < 2)
+            x[KO_NX_ALPHA] = x[KO_NX_BETA] = i ? -0.0 : 0.0;
+        double y[N], f[N], o_fresh[KO_MAX_OUT], o_hit[KO_MAX_OUT];
+        double o_stale[KO_MAX_OUT];
+        memcpy(y, x, sizeof y);
+        for (int j = KO_NX_ALPHA; j <= KO_NX_BETA; j++)
+            y[j] = i == 0 ? -0.0 : i == 1 ? 0.0 : x[j] + 7.0 * (j - 6);
+        /* the memos hold y's angles */
+        assert_int_equal(m->cls->residual(m->self, &ctx, y, f, NULL), 0);
+        assert_int_equal(m->cls->outputs(m->self, &ctx, x, o_fresh), 0);
+        /* the memos hold x's angles */
+        assert_int_equal(m->cls->residual(m->self, &ctx, x, f, NULL), 0);
+        assert_int_equal(m->cls->outputs(m->self, &ctx, x, o_hit), 0);
+        /* the memos hold x's angles, the outputs are asked at y */
+        assert_int_equal(m->cls->outputs(m->self, &ctx, y, o_stale), 0);
+        assert_memory_equal(o_fresh, o_hit, KO_NATURAL_NOUT * sizeof(double));
+        for (int j = 0; j < 2; j++) {
+            const double *z = j ? y : x, *o = j ? o_stale : o_hit;
+            const double ca = cos(z[KO_NX_ALPHA] * k);
+            const double sa = sin(z[KO_NX_ALPHA] * k);
+            const double cb = cos(z[KO_NX_BETA] * k);
+            const double sb = sin(z[KO_NX_BETA] * k);
+            const double t = p.pat_thickness, h = z[KO_NX_H];
+            const double ax = -p.tubercle_length + p.lig_length * sb;
+            const double ay = 0.0 + p.lig_length * cb;
+            const double px = ax + t * ca + h * sa;
+            const double py = ay - t * sa + h * ca;
+            assert_memory_equal(&px, &o[KO_NO_PF_X], sizeof px);
+            assert_memory_equal(&py, &o[KO_NO_PF_Y], sizeof py);
+        }
+    }
+    ko_model_destroy(m);
+}
+
 static void frames_outside_the_contact_table_are_undefined(void **state)
 {
     (void)state;
@@ -713,6 +773,7 @@ int main(void)
         cmocka_unit_test(
             moment_arms_agree_without_a_tubercle_and_differ_with_one),
         cmocka_unit_test(frames_outside_the_contact_table_are_undefined),
+        cmocka_unit_test(natural_outputs_do_not_depend_on_the_last_residual),
         cmocka_unit_test(
             a_spline_overshooting_the_plateau_makes_frames_undefined),
         cmocka_unit_test(a_patella_contact_off_its_end_is_reported),

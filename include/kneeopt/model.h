@@ -13,7 +13,10 @@
  * Parameters are a plain struct per model (no pointers inside, so it can be
  * copied with memcpy and varied per design candidate); ko_model_create()
  * validates it and builds the derived geometry (splines).  A created model
- * is immutable and may be shared by threads.
+ * is immutable and may be shared by threads.  (The hinged and natural
+ * residuals remember the cos and sin of their last patellar angles in a
+ * per-thread memo keyed on the angles' bits, for the outputs at the solved
+ * state: no value depends on it, and it is not in the model.)
  */
 #ifndef KNEEOPT_MODEL_H
 #define KNEEOPT_MODEL_H

@@ -29,6 +29,10 @@
 
 #define DEG (3.14159265358979323846 / 180.0)
 
+/* The last residual's cos, sin of alpha on this thread (vec2.h): the
+ * outputs at a solved state reuse them. */
+static _Thread_local ko_cossin_memo alpha_memo;
+
 enum { PEN_PER_F = 8, PEN_PER_P = 4 }; /* samples per control interval */
 
 typedef struct hinged {
@@ -305,7 +309,8 @@ static int residual(const void *self, const ko_frame_ctx *ctx, const double *x,
     const double Fr = x[0], Fpl = x[1], tp = x[2], tf = x[3];
     const double T[2] = {x[4], x[5]};
     const double ct = ctx->c[C_COS], st = ctx->c[C_SIN];
-    const double ca = cos(x[6] * DEG), sa = sin(x[6] * DEG);
+    double ca, sa;
+    ko_cossin_deg_recall(&alpha_memo, x[6], DEG, &ca, &sa);
     double P[2], P1[2], P2[2], F[2], F1[2], F2[2];
 
     /* second derivatives only for the Jacobian */
@@ -464,7 +469,8 @@ static int outputs(const void *self, const ko_frame_ctx *ctx, const double *x,
     const double fq = ctx->fq;
     const hinged *h = self;
     const ko_hinged_params *p = &h->p;
-    const double ca = cos(x[6] * DEG), sa = sin(x[6] * DEG);
+    double ca, sa;
+    ko_cossin_deg_recall(&alpha_memo, x[6], DEG, &ca, &sa);
     double rpl[2], P[2], rr[2];
 
     /* ma_pl: distance from the hinge to the line through the ligament's two

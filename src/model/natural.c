@@ -32,6 +32,10 @@
 
 #define DEG (3.14159265358979323846 / 180.0)
 
+/* The last residual's cos, sin of alpha and beta on this thread (vec2.h):
+ * the outputs at a solved state reuse them. */
+static _Thread_local ko_cossin_memo alpha_memo, beta_memo;
+
 typedef struct natural {
     ko_natural_params p;
     ko_spline1d *contact; /* P(theta) in percent */
@@ -304,8 +308,9 @@ static int residual(const void *self, const ko_frame_ctx *ctx, const double *x,
     const double ct = ctx->c[C_COS], st = ctx->c[C_SIN];
     const double c1 = cos(x[5] * DEG), s1 = sin(x[5] * DEG);
     const double c2 = cos(x[6] * DEG), s2 = sin(x[6] * DEG);
-    const double ca = cos(x[7] * DEG), sa = sin(x[7] * DEG);
-    const double cb = cos(x[8] * DEG), sb = sin(x[8] * DEG);
+    double ca, sa, cb, sb;
+    ko_cossin_deg(&alpha_memo, x[7], DEG, &ca, &sa);
+    ko_cossin_deg(&beta_memo, x[8], DEG, &cb, &sb);
     const double t = p->pat_thickness, Lp = p->pat_length;
     const double Lpl = p->lig_length;
     /* theta_q = theta (Table 1; YZ_resid sets params.theta_q = theta):
@@ -446,8 +451,9 @@ static int outputs(const void *self, const ko_frame_ctx *ctx, const double *x,
     const natural *n = self;
     const ko_natural_params *p = &n->p;
     const double fq = ctx->fq;
-    const double ca = cos(x[KO_NX_ALPHA] * DEG), sa = sin(x[KO_NX_ALPHA] * DEG);
-    const double cb = cos(x[KO_NX_BETA] * DEG), sb = sin(x[KO_NX_BETA] * DEG);
+    double ca, sa, cb, sb;
+    ko_cossin_deg_recall(&alpha_memo, x[KO_NX_ALPHA], DEG, &ca, &sa);
+    ko_cossin_deg_recall(&beta_memo, x[KO_NX_BETA], DEG, &cb, &sb);
     const double Fpl = x[KO_NX_FPL], h = x[KO_NX_H], t = p->pat_thickness;
 
     /* The TF contact point (thesis eq. 21: moments about it) and the
