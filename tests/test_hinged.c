@@ -69,6 +69,37 @@ static void hinged_jacobian_matches_finite_differences(void **state)
     ko_model_destroy(m);
 }
 
+/* The residual writes every entry of the Jacobian (its structural zeros
+ * one by one, not by a memset): the same bits into a buffer of NaNs as
+ * into one of zeros, at random states of the Jacobian test's box. */
+static void hinged_jacobian_writes_every_entry(void **state)
+{
+    (void)state;
+    ko_model *m = thesis_model();
+    double lb[7], ub[7];
+    m->cls->bounds(m->self, lb, ub);
+    uint64_t seed = 0x9E3779B97F4A7C15ull;
+    for (int k = 0; k < 100; k++) {
+        double x[7], f[7], J0[49], Jn[49];
+        double theta = 90.0 * urand(&seed);
+        x[0] = -500 + 3000 * urand(&seed);
+        x[1] = -500 + 3000 * urand(&seed);
+        x[2] = 0.01 + (ub[2] - 0.02) * urand(&seed);
+        x[3] = 0.01 + (ub[3] - 0.02) * urand(&seed);
+        x[4] = -4 + 6 * urand(&seed);
+        x[5] = 5 + 8 * urand(&seed);
+        x[6] = -40 + 120 * urand(&seed);
+        for (int i = 0; i < 49; i++) {
+            J0[i] = 0.0;
+            Jn[i] = NAN;
+        }
+        assert_int_equal(ko_model_residual(m, theta, 1000.0, x, f, J0), 0);
+        assert_int_equal(ko_model_residual(m, theta, 1000.0, x, f, Jn), 0);
+        assert_memory_equal(J0, Jn, sizeof J0);
+    }
+    ko_model_destroy(m);
+}
+
 static void
 hinged_jacobian_matches_finite_differences_on_the_solution_path(void **state)
 {
@@ -221,9 +252,13 @@ static void hinged_outputs_do_not_depend_on_the_last_residual(void **state)
     assert_int_equal(ko_spline_create(p.patella, p.n_patella, &pat), KO_OK);
     assert_int_equal(ko_model_frame(m, 40.0, 1000.0, &ctx), 0);
     for (int k = 0; k < 200; k++) {
-        double x[7] = {300.0, 1200.0, 2.0 + 6.0 * urand(&seed),
-                       7.0 + 2.0 * urand(&seed), -1.5 + urand(&seed),
-                       9.0 + urand(&seed), -40.0 + 120.0 * urand(&seed)};
+        double x[7] = {300.0,
+                       1200.0,
+                       2.0 + 6.0 * urand(&seed),
+                       7.0 + 2.0 * urand(&seed),
+                       -1.5 + urand(&seed),
+                       9.0 + urand(&seed),
+                       -40.0 + 120.0 * urand(&seed)};
         if (k == 0)
             x[6] = 0.0;
         if (k == 1)
@@ -277,6 +312,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(hinged_jacobian_matches_finite_differences),
+        cmocka_unit_test(hinged_jacobian_writes_every_entry),
         cmocka_unit_test(
             hinged_jacobian_matches_finite_differences_on_the_solution_path),
         cmocka_unit_test(hinged_solution_satisfies_ligament_length_and_contact),

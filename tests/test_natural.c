@@ -118,6 +118,35 @@ static void natural_jacobian_matches_finite_differences(void **state)
     ko_model_destroy(m);
 }
 
+/* The residual writes every entry of the Jacobian (its structural zeros
+ * one by one, not by a memset): the same bits into a buffer of NaNs as
+ * into one of zeros, at random states of the Jacobian test's box. */
+static void natural_jacobian_writes_every_entry(void **state)
+{
+    (void)state;
+    ko_model *m = nominal_model();
+    double lb[N], ub[N];
+    m->cls->bounds(m->self, lb, ub);
+    uint64_t seed = 0x9E3779B97F4A7C15ull;
+    for (int k = 0; k < 100; k++) {
+        double x[N], f[N], J0[N * N], Jn[N * N];
+        for (int i = 0; i < N; i++) {
+            double lo = isfinite(lb[i]) ? lb[i] : -500.0;
+            double hi = isfinite(ub[i]) ? ub[i] : 1000.0;
+            x[i] = lo + (hi - lo) * urand(&seed);
+        }
+        const double theta = 120.0 * urand(&seed);
+        for (int i = 0; i < N * N; i++) {
+            J0[i] = 0.0;
+            Jn[i] = NAN;
+        }
+        assert_int_equal(ko_model_residual(m, theta, 250.0, x, f, J0), 0);
+        assert_int_equal(ko_model_residual(m, theta, 250.0, x, f, Jn), 0);
+        assert_memory_equal(J0, Jn, sizeof J0);
+    }
+    ko_model_destroy(m);
+}
+
 static void
 natural_jacobian_matches_finite_differences_on_the_solution_path(void **state)
 {
@@ -763,6 +792,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(natural_jacobian_matches_finite_differences),
+        cmocka_unit_test(natural_jacobian_writes_every_entry),
         cmocka_unit_test(
             natural_jacobian_matches_finite_differences_on_the_solution_path),
         cmocka_unit_test(natural_default_guess_converges_at_full_extension),

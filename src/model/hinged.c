@@ -369,7 +369,14 @@ static int residual(const void *self, const ko_frame_ctx *ctx, const double *x,
 
     enum { N = KO_HINGED_NX };
     const double eqp[2] = {-eq[1], eq[0]}, elp[2] = {-el[1], el[0]};
-    memset(J, 0, N * N * sizeof *J);
+    /* The 17 structural zeros, one store each (a memset of all 49 cost
+     * 56 instructions); every other entry is written below. */
+    J[3 * N + 0] = J[4 * N + 0] = J[5 * N + 0] = J[6 * N + 0] = 0.0;
+    J[3 * N + 1] = J[4 * N + 1] = J[5 * N + 1] = J[6 * N + 1] = 0.0;
+    J[6 * N + 2] = 0.0;
+    J[0 * N + 3] = J[1 * N + 3] = J[2 * N + 3] = J[6 * N + 3] = 0.0;
+    J[4 * N + 4] = J[5 * N + 4] = 0.0;
+    J[3 * N + 5] = J[5 * N + 5] = 0.0;
 
     /* d/dFr: the contact force along n. */
     J[0 * N + 0] = n[0];

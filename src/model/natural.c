@@ -369,7 +369,24 @@ static int residual(const void *self, const ko_frame_ctx *ctx, const double *x,
         return 0;
 
     enum { N = KO_NATURAL_NX };
-    memset(J, 0, N * N * sizeof *J);
+    /* The 52 structural zeros, one store each (cheaper than a memset of
+     * all 81); every other entry is written below. */
+    J[0 * N + 2] = J[0 * N + 3] = J[0 * N + 4] = J[0 * N + 5] = 0.0;
+    J[0 * N + 6] = 0.0;
+    J[1 * N + 2] = J[1 * N + 3] = J[1 * N + 4] = J[1 * N + 5] = 0.0;
+    J[1 * N + 6] = 0.0;
+    J[2 * N + 0] = J[2 * N + 3] = J[2 * N + 4] = J[2 * N + 5] = 0.0;
+    J[2 * N + 6] = 0.0;
+    J[3 * N + 0] = J[3 * N + 1] = J[3 * N + 2] = J[3 * N + 4] = 0.0;
+    J[3 * N + 6] = J[3 * N + 7] = J[3 * N + 8] = 0.0;
+    J[4 * N + 0] = J[4 * N + 1] = J[4 * N + 2] = J[4 * N + 3] = 0.0;
+    J[4 * N + 6] = J[4 * N + 7] = J[4 * N + 8] = 0.0;
+    J[5 * N + 0] = J[5 * N + 1] = J[5 * N + 2] = J[5 * N + 3] = 0.0;
+    J[5 * N + 4] = J[5 * N + 6] = J[5 * N + 7] = J[5 * N + 8] = 0.0;
+    J[6 * N + 0] = J[6 * N + 1] = J[6 * N + 4] = J[6 * N + 5] = 0.0;
+    J[7 * N + 0] = J[7 * N + 1] = J[7 * N + 3] = J[7 * N + 5] = 0.0;
+    J[8 * N + 0] = J[8 * N + 1] = J[8 * N + 2] = J[8 * N + 3] = 0.0;
+    J[8 * N + 4] = J[8 * N + 5] = J[8 * N + 8] = 0.0;
     const double k = DEG;
 
     /* Forces: d/dFr, d/dFpl, d/dalpha, d/dbeta. */
