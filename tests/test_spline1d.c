@@ -159,6 +159,55 @@ static void spline1d_refuses_to_extrapolate(void **state)
     ko_spline1d_destroy(s);
 }
 
+/* The cursor evaluation is ko_spline1d_eval's bits for any guess of the
+ * segment (each of them, past the end, SIZE_MAX), at every knot, between
+ * the knots and near them, and reports the segment whose cubic it used
+ * (x_i <= x < x_{i+1}, the last knot in the last segment: independent of
+ * the code, from the knots); out of range it fails and writes nothing. */
+static void spline1d_cursor_evaluation_is_the_plain_one(void **state)
+{
+    (void)state;
+    ko_spline1d *s = make(bumpy, NK);
+    double xs[8 * NK];
+    size_t nx = 0;
+    for (size_t i = 0; i < NK; i++) {
+        xs[nx++] = knots[i];
+        if (i > 0)
+            xs[nx++] = nextafter(knots[i], -INFINITY);
+        if (i + 1 < NK) {
+            xs[nx++] = nextafter(knots[i], INFINITY);
+            xs[nx++] = 0.5 * (knots[i] + knots[i + 1]);
+            xs[nx++] = knots[i] + 0.9 * (knots[i + 1] - knots[i]);
+        }
+    }
+    const size_t guesses[] = {0,      1,      2,  5,    NK - 3,
+                              NK - 2, NK - 1, NK, 1000, SIZE_MAX};
+    for (size_t k = 0; k < nx; k++) {
+        size_t want = 0;
+        while (want + 2 < NK && knots[want + 1] <= xs[k])
+            want++;
+        double y0, d0;
+        assert_int_equal(ko_spline1d_eval(s, xs[k], &y0, &d0), KO_OK);
+        for (size_t g = 0; g < sizeof guesses / sizeof guesses[0]; g++) {
+            size_t seg = guesses[g];
+            double y, d;
+            assert_int_equal(ko_spline1d_eval_from(s, xs[k], &seg, &y, &d),
+                             KO_OK);
+            assert_memory_equal(&y, &y0, sizeof y);
+            assert_memory_equal(&d, &d0, sizeof d);
+            assert_int_equal(seg, want);
+        }
+    }
+    size_t seg = 3;
+    double y = 42.0;
+    assert_int_equal(ko_spline1d_eval_from(s, 15.0 + 1e-12, &seg, &y, NULL),
+                     KO_ERR_RANGE);
+    assert_int_equal(ko_spline1d_eval_from(s, NAN, &seg, &y, NULL),
+                     KO_ERR_RANGE);
+    assert_true(y == 42.0 && seg == 3);
+    ko_spline1d_destroy(s);
+}
+
 static void spline1d_rejects_bad_knots(void **state)
 {
     (void)state;
@@ -186,6 +235,7 @@ int main(void)
         cmocka_unit_test(
             spline1d_is_one_cubic_over_the_first_and_last_two_segments),
         cmocka_unit_test(spline1d_refuses_to_extrapolate),
+        cmocka_unit_test(spline1d_cursor_evaluation_is_the_plain_one),
         cmocka_unit_test(spline1d_rejects_bad_knots),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -9,8 +9,9 @@
  * ppval, evaluation never extrapolates: outside [x_0, x_{n-1}] it fails.
  *
  * A spline is immutable after creation and may be shared by threads;
- * evaluation keeps no cursor (a binary search per call), so it needs no
- * per-thread state and never allocates.
+ * evaluation keeps no cursor (a binary search per call, or a caller's
+ * cursor: ko_spline1d_eval_from), so it needs no per-thread state and
+ * never allocates.
  */
 #ifndef KNEEOPT_SPLINE1D_H
 #define KNEEOPT_SPLINE1D_H
@@ -57,6 +58,16 @@ double ko_spline1d_xmax(const ko_spline1d *s);
  * finite; nothing is written then.
  */
 int ko_spline1d_eval(const ko_spline1d *s, double x, double *y, double *dy);
+
+/*
+ * As ko_spline1d_eval, with a cursor: *seg is a guess of the segment that
+ * holds x (any value; 0 to start), tried with its successor before the
+ * binary search, and is set to the segment found.  The result is the same
+ * bits as ko_spline1d_eval's for any guess.  Callers that evaluate at
+ * increasing or nearby x (a flexion sweep) keep one cursor per thread.
+ */
+int ko_spline1d_eval_from(const ko_spline1d *s, double x, size_t *seg,
+                          double *y, double *dy);
 
 #ifdef __cplusplus
 }

@@ -142,6 +142,17 @@ double ko_spline1d_xmax(const ko_spline1d *s)
     return s->x[s->n - 1];
 }
 
+/* The cubic of segment i at x (its y and, if dy, dy/dx). */
+static void eval_segment(const ko_spline1d *s, size_t i, double x, double *y,
+                         double *dy)
+{
+    const double *c = s->coef + 4 * i;
+    const double t = x - s->x[i];
+    *y = c[0] + t * (c[1] + t * (c[2] + t * c[3]));
+    if (dy)
+        *dy = c[1] + t * (2.0 * c[2] + 3.0 * t * c[3]);
+}
+
 int ko_spline1d_eval(const ko_spline1d *s, double x, double *y, double *dy)
 {
     /* The comparisons are false for NaN, so NaN is refused too. */
@@ -157,10 +168,42 @@ int ko_spline1d_eval(const ko_spline1d *s, double x, double *y, double *dy)
         else
             a = mid;
     }
-    const double *c = s->coef + 4 * a;
-    const double t = x - s->x[a];
-    *y = c[0] + t * (c[1] + t * (c[2] + t * c[3]));
-    if (dy)
-        *dy = c[1] + t * (2.0 * c[2] + 3.0 * t * c[3]);
+    eval_segment(s, a, x, y, dy);
+    return KO_OK;
+}
+
+/* Segment i holds x as the binary search decides: x_i <= x < x_{i+1},
+ * or x <= x_{n-1} for the last segment (x is in range). */
+static int holds(const ko_spline1d *s, size_t i, double x)
+{
+    return i < s->n - 1 && s->x[i] <= x && (x < s->x[i + 1] || i == s->n - 2);
+}
+
+int ko_spline1d_eval_from(const ko_spline1d *s, double x, size_t *seg,
+                          double *y, double *dy)
+{
+    if (!(x >= s->x[0] && x <= s->x[s->n - 1]))
+        return KO_ERR_RANGE;
+    size_t a = *seg;
+    if (holds(s, a, x)) {
+        eval_segment(s, a, x, y, dy);
+        return KO_OK;
+    }
+    if (holds(s, a + 1, x)) { /* a + 1 wraps to 0 for SIZE_MAX: fine */
+        *seg = a + 1;
+        eval_segment(s, a + 1, x, y, dy);
+        return KO_OK;
+    }
+    a = 0;
+    size_t b = s->n - 1;
+    while (b - a > 1) {
+        size_t mid = a + (b - a) / 2;
+        if (x < s->x[mid])
+            b = mid;
+        else
+            a = mid;
+    }
+    *seg = a;
+    eval_segment(s, a, x, y, dy);
     return KO_OK;
 }

@@ -272,6 +272,10 @@ static void bounds(const void *self, double *lb, double *ub)
     ub[KO_NX_H] = n->p.pat_length;
 }
 
+/* The contact table's segment of the last frame on this thread: a sweep's
+ * next frame is in it or the next (the value is the same for any). */
+static _Thread_local size_t contact_seg;
+
 /* Frame constants: c[0..1] = cos, sin theta; c[2] = P(theta) as a
  * fraction (the driver's pct_tib_plat); c[3..4] = the TF contact point on
  * the plateau, tibial frame. */
@@ -282,7 +286,8 @@ static int frame(const void *self, ko_frame_ctx *ctx)
     const natural *n = self;
     const ko_natural_params *p = &n->p;
     double pct;
-    if (ko_spline1d_eval(n->contact, ctx->theta, &pct, NULL) != KO_OK)
+    if (ko_spline1d_eval_from(n->contact, ctx->theta, &contact_seg, &pct,
+                              NULL) != KO_OK)
         return 1; /* outside the table: never extrapolated */
     if (!(pct >= 0.0 && pct <= 100.0))
         return 1; /* the spline overshoots off the plateau here */
