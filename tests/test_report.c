@@ -404,6 +404,17 @@ static void report_applies_the_runs_set_options(void **state)
     assert_non_null(strstr(res.err, "\"sets\" item 1 is not a string"));
     cli_free(&res);
     free(bad);
+    /* nor is a "sets" that is not an array (it was read as no --set:
+     * the report swept the file's own frames, exit 0) */
+    bad = edit_line(run, "  \"sets\":", "  \"sets\": \"flexion.step=3\",",
+                    &line);
+    assert_int_not_equal(line, 0);
+    write_file(rj, bad);
+    res = cli_run("report", r.dir, "-o", out, "--quiet", NULL);
+    assert_int_equal(res.status, 2);
+    assert_non_null(strstr(res.err, "\"sets\" is not an array of strings"));
+    cli_free(&res);
+    free(bad);
     free(run);
     free(data);
     free(html);

@@ -958,6 +958,14 @@ int ko_report_search(const char *dir, const char *problem, const char *out,
     size_t nsets = 0;
     if (ko_jscan_get(text, len, "sets", &b, &e) == 0) {
         size_t ib, ie;
+        if (text[b] != '[') { /* [b, e) is the value, without spaces */
+            snprintf(err, errlen,
+                     "%s: \"sets\" is not an array of strings: not a run "
+                     "record",
+                     runp);
+            st = KO_ERR_PARSE;
+            goto done;
+        }
         while (ko_jscan_item(text, b, e, nsets, &ib, &ie) == 0)
             nsets++;
         if (nsets && !(sets = calloc(nsets, sizeof *sets))) {
