@@ -495,6 +495,42 @@ static size_t read_table(const char *path, double *rows)
     return n;
 }
 
+/* No state passes from one model to the next on a thread (the contact
+ * table's per-thread cursor, the cos/sin memos): a sweep of model B is
+ * the same bits before and after one of model A, whose longer table
+ * (tf_contact_default.csv against tf_contact_linear.csv) it swept
+ * downwards at other angles and loads, leaving the cursor past B's last
+ * segment.  B alone is the reference: an independent run of the same
+ * code with no other model in between. */
+static void a_model_swept_between_leaves_the_next_sweep_unchanged(void **state)
+{
+    (void)state;
+    ko_natural_params pa, pb;
+    ko_natural_params_thesis(&pa);
+    ko_natural_params_thesis(&pb);
+    pa.n_contact = read_table(DEFAULT_TABLE, pa.contact);
+    pb.n_contact = read_table(LINEAR_TABLE, pb.contact);
+    assert_true(pa.n_contact >= pb.n_contact + 10); /* 15 rows, 5 */
+    ko_model *a = model_of(&pa), *b = model_of(&pb);
+    enum { NB = 91 };
+    static ko_frame fb0[NB], fb1[NB], fa[60];
+    sweep(b, 0.0, 1.0, NB, 250.0, fb0);
+    sweep(a, 118.0, -1.7, 60, 400.0, fa); /* ends low in A's table */
+    sweep(a, 119.5, 0.0, 1, 400.0, fa);   /* A's last segment */
+    sweep(b, 0.0, 1.0, NB, 250.0, fb1);
+    int conv = 0;
+    for (int i = 0; i < NB; i++) {
+        conv += fb0[i].converged;
+        assert_memory_equal(fb0[i].x, fb1[i].x, sizeof fb0[i].x);
+        assert_memory_equal(fb0[i].out, fb1[i].out, sizeof fb0[i].out);
+        assert_int_equal(fb0[i].iterations, fb1[i].iterations);
+        assert_int_equal(fb0[i].reason, fb1[i].reason);
+    }
+    assert_int_equal(conv, NB); /* the comparison is of solved frames */
+    ko_model_destroy(a);
+    ko_model_destroy(b);
+}
+
 static void
 a_spline_overshooting_the_plateau_makes_frames_undefined(void **state)
 {
@@ -804,6 +840,8 @@ int main(void)
             moment_arms_agree_without_a_tubercle_and_differ_with_one),
         cmocka_unit_test(frames_outside_the_contact_table_are_undefined),
         cmocka_unit_test(natural_outputs_do_not_depend_on_the_last_residual),
+        cmocka_unit_test(
+            a_model_swept_between_leaves_the_next_sweep_unchanged),
         cmocka_unit_test(
             a_spline_overshooting_the_plateau_makes_frames_undefined),
         cmocka_unit_test(a_patella_contact_off_its_end_is_reported),
