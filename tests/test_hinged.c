@@ -236,21 +236,24 @@ static void hinged_residual_refuses_states_off_the_splines(void **state)
 }
 
 /* The outputs at a state reuse the cos and sin of alpha of the residual's
- * last evaluation when it was at that state (a per-thread memo, vec2.h):
- * they must be the same bits whatever was evaluated before, and the
- * contact point the one computed here from the spline and libm directly
- * (the same operations in the same order: exact). */
+ * last evaluation when it was at that state (the memo in the context's
+ * ko_model_scratch, src/model/scratch.h): they must be the same bits
+ * whatever was evaluated before, and the contact point the one computed
+ * here from the spline and libm directly (the same operations in the
+ * same order: exact). */
 static void hinged_outputs_do_not_depend_on_the_last_residual(void **state)
 {
     (void)state;
     ko_model *m = thesis_model();
     ko_frame_ctx ctx;
+    ko_model_scratch sc = {0};
     uint64_t seed = 0x2545F4914F6CDD1Dull;
     ko_hinged_params p;
     ko_spline *pat = NULL;
     ko_hinged_params_thesis(&p);
     assert_int_equal(ko_spline_create(p.patella, p.n_patella, &pat), KO_OK);
-    assert_int_equal(ko_model_frame(m, 40.0, 1000.0, &ctx), 0);
+    assert_int_equal(ko_model_frame_scratch(m, 40.0, 1000.0, &sc, &ctx), 0);
+    assert_ptr_equal(ctx.scratch, &sc);
     for (int k = 0; k < 200; k++) {
         double x[7] = {300.0,
                        1200.0,
@@ -272,6 +275,9 @@ static void hinged_outputs_do_not_depend_on_the_last_residual(void **state)
         assert_int_equal(m->cls->outputs(m->self, &ctx, x, o_fresh), 0);
         /* the memo holds x's alpha */
         assert_int_equal(m->cls->residual(m->self, &ctx, x, f, NULL), 0);
+        uint64_t key;
+        memcpy(&key, &x[6], sizeof key);
+        assert_true(sc.angle[0].valid && sc.angle[0].bits == key);
         assert_int_equal(m->cls->outputs(m->self, &ctx, x, o_hit), 0);
         /* the memo holds x's alpha, the outputs are asked at y */
         assert_int_equal(m->cls->outputs(m->self, &ctx, y, o_stale), 0);

@@ -20,6 +20,7 @@
 
 #include "support/cli_run.h"
 
+#include "kneeopt/hinged.h"
 #include "kneeopt/natural.h"
 #include "kneeopt/problem.h"
 #include "kneeopt/solver.h"
@@ -391,11 +392,11 @@ moment_arms_agree_without_a_tubercle_and_differ_with_one(void **state)
 }
 
 /* The outputs at a state reuse the cos and sin of alpha and beta of the
- * residual's last evaluation when it was at that state (a per-thread
- * memo, vec2.h): they must be the same bits whatever was evaluated
- * before, and the PF contact point the one computed here from the
- * parameters and libm directly (the same operations in the same order:
- * exact). */
+ * residual's last evaluation when it was at that state (the memos in the
+ * context's ko_model_scratch, src/model/scratch.h): they must be the same
+ * bits whatever was evaluated before, and the PF contact point the one
+ * computed here from the parameters and libm directly (the same
+ * operations in the same order: exact). */
 static void natural_outputs_do_not_depend_on_the_last_residual(void **state)
 {
     (void)state;
@@ -403,9 +404,11 @@ static void natural_outputs_do_not_depend_on_the_last_residual(void **state)
     ko_natural_params_thesis(&p);
     ko_model *m = model_of(&p);
     ko_frame_ctx ctx;
+    ko_model_scratch sc = {0};
     const double k = 3.14159265358979323846 / 180.0;
     uint64_t seed = 0x2545F4914F6CDD1Dull;
-    assert_int_equal(ko_model_frame(m, 40.0, 250.0, &ctx), 0);
+    assert_int_equal(ko_model_frame_scratch(m, 40.0, 250.0, &sc, &ctx), 0);
+    assert_ptr_equal(ctx.scratch, &sc);
     for (int i = 0; i < 200; i++) {
         double x[N] = {300.0,
                        400.0,
@@ -428,6 +431,11 @@ static void natural_outputs_do_not_depend_on_the_last_residual(void **state)
         assert_int_equal(m->cls->outputs(m->self, &ctx, x, o_fresh), 0);
         /* the memos hold x's angles */
         assert_int_equal(m->cls->residual(m->self, &ctx, x, f, NULL), 0);
+        for (int j = 0; j < 2; j++) {
+            uint64_t key;
+            memcpy(&key, &x[KO_NX_ALPHA + j], sizeof key);
+            assert_true(sc.angle[j].valid && sc.angle[j].bits == key);
+        }
         assert_int_equal(m->cls->outputs(m->self, &ctx, x, o_hit), 0);
         /* the memos hold x's angles, the outputs are asked at y */
         assert_int_equal(m->cls->outputs(m->self, &ctx, y, o_stale), 0);
@@ -529,6 +537,115 @@ static void a_model_swept_between_leaves_the_next_sweep_unchanged(void **state)
     assert_int_equal(conv, NB); /* the comparison is of solved frames */
     ko_model_destroy(a);
     ko_model_destroy(b);
+}
+
+/* A frame context with a scratch (ko_model_frame_scratch) gives the same
+ * bits as one without (ko_model_frame: every cos, sin and table lookup
+ * afresh), also when one scratch serves three models in turn: natural
+ * knees with a 15-row and a 5-row contact table (the segment cursor left
+ * in the other's table) and the hinged knee (its alpha in the memo the
+ * natural knees keep their alpha in, sometimes at the very same angle).
+ * The context without a scratch is the reference: it takes none of the
+ * shortcuts.  Frame constants, residual, Jacobian, check and outputs,
+ * each called twice: the outputs after the residual at the same state
+ * (they hit the memo), then after one at other angles (they must miss). */
+static void a_scratch_changes_no_bit_of_any_model(void **state)
+{
+    (void)state;
+    ko_natural_params pa, pb;
+    ko_natural_params_thesis(&pa);
+    ko_natural_params_thesis(&pb);
+    pa.n_contact = read_table(DEFAULT_TABLE, pa.contact);
+    pb.n_contact = read_table(LINEAR_TABLE, pb.contact);
+    ko_hinged_params ph;
+    ko_hinged_params_thesis(&ph);
+    ko_model *ms[3] = {model_of(&pa), model_of(&pb), NULL};
+    char err[256];
+    assert_int_equal(
+        ko_model_create(ko_hinged_class(), &ph, &ms[2], err, sizeof err),
+        KO_OK);
+    ko_model_scratch sc = {0};
+    uint64_t seed = 0x9E3779B97F4A7C15ull;
+    double last_alpha = 0.0;
+    int hits = 0, defined = 0;
+    for (int i = 0; i < 600; i++) {
+        const ko_model *m = ms[i % 3];
+        const int nx = m->cls->nx;
+        /* mostly a sweep up, now and then a jump anywhere */
+        const double th = (i % 37 == 0) ? 120.0 * urand(&seed)
+                                        : fmod(0.2 * i, 120.0);
+        ko_frame_ctx c0, c1;
+        memset(&c0, 0, sizeof c0);
+        memset(&c1, 0, sizeof c1);
+        const int r0 = ko_model_frame(m, th, 250.0, &c0);
+        const int r1 = ko_model_frame_scratch(m, th, 250.0, &sc, &c1);
+        assert_null(c0.scratch);
+        assert_ptr_equal(c1.scratch, &sc);
+        assert_int_equal(r0, r1);
+        assert_memory_equal(c0.c, c1.c, sizeof c0.c);
+        if (r0 != 0)
+            continue;
+        double x[KO_MAX_X];
+        if (nx == N) {
+            const double xn[N] = {300.0,
+                                  400.0,
+                                  pa.pat_length * urand(&seed),
+                                  -2.0 + 4.0 * urand(&seed),
+                                  -2.0 + 4.0 * urand(&seed),
+                                  250.0 + 100.0 * urand(&seed),
+                                  120.0 + 100.0 * urand(&seed),
+                                  -60.0 + 120.0 * urand(&seed),
+                                  -60.0 + 120.0 * urand(&seed)};
+            memcpy(x, xn, sizeof xn);
+        } else {
+            const double xh[7] = {300.0,
+                                  1200.0,
+                                  2.0 + 6.0 * urand(&seed),
+                                  7.0 + 2.0 * urand(&seed),
+                                  -1.5 + urand(&seed),
+                                  9.0 + urand(&seed),
+                                  -40.0 + 120.0 * urand(&seed)};
+            memcpy(x, xh, sizeof xh);
+            if (i % 4 == 2)
+                x[6] = last_alpha; /* the natural knee's alpha just before */
+        }
+        if (nx == N)
+            last_alpha = x[KO_NX_ALPHA];
+        for (int rep = 0; rep < 2; rep++) {
+            double f0[KO_MAX_X], f1[KO_MAX_X], o0[KO_MAX_OUT], o1[KO_MAX_OUT];
+            double J0[KO_MAX_X * KO_MAX_X], J1[KO_MAX_X * KO_MAX_X];
+            memset(o0, 0, sizeof o0);
+            memset(o1, 0, sizeof o1);
+            const int e0 = m->cls->residual(m->self, &c0, x, f0, J0);
+            const int e1 = m->cls->residual(m->self, &c1, x, f1, J1);
+            assert_int_equal(e0, e1);
+            if (e0 != 0)
+                break;
+            defined++;
+            assert_memory_equal(f0, f1, (size_t)nx * sizeof f0[0]);
+            assert_memory_equal(J0, J1, (size_t)(nx * nx) * sizeof J0[0]);
+            assert_int_equal(m->cls->check(m->self, &c0, x),
+                             m->cls->check(m->self, &c1, x));
+            uint64_t key;
+            memcpy(&key, &x[nx == N ? KO_NX_ALPHA : 6], sizeof key);
+            hits += sc.angle[0].valid && sc.angle[0].bits == key;
+            if (rep == 1) {
+                /* the memo left at other angles: the outputs must miss */
+                double y[KO_MAX_X];
+                memcpy(y, x, sizeof y);
+                for (int j = nx == N ? KO_NX_ALPHA : 6; j < nx; j++)
+                    y[j] += 3.0;
+                (void)m->cls->residual(m->self, &c1, y, f1, NULL);
+            }
+            assert_int_equal(m->cls->outputs(m->self, &c0, x, o0),
+                             m->cls->outputs(m->self, &c1, x, o1));
+            assert_memory_equal(o0, o1, sizeof o0);
+        }
+    }
+    assert_true(defined > 600); /* the comparisons are of defined states */
+    assert_true(hits > 600);    /* and the memo was there to be used */
+    for (int j = 0; j < 3; j++)
+        ko_model_destroy(ms[j]);
 }
 
 static void
@@ -854,6 +971,7 @@ int main(void)
         cmocka_unit_test(missing_table_file_names_the_problem_line),
         cmocka_unit_test(bad_natural_keys_name_the_key_and_line),
         cmocka_unit_test(replacing_the_table_is_one_line_or_one_set),
+        cmocka_unit_test(a_scratch_changes_no_bit_of_any_model),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -13,15 +13,16 @@
  * Parameters are a plain struct per model (no pointers inside, so it can be
  * copied with memcpy and varied per design candidate); ko_model_create()
  * validates it and builds the derived geometry (splines).  A created model
- * is immutable and may be shared by threads.  (The hinged and natural
- * residuals remember the cos and sin of their last patellar angles in a
- * per-thread memo keyed on the angles' bits, for the outputs at the solved
- * state: no value depends on it, and it is not in the model.)
+ * is immutable and may be shared by threads.  What a model may remember
+ * between calls (the cos and sin of its last patellar angles, a
+ * contact-table segment) is in a caller's ko_model_scratch, never in the
+ * model or in static state: no value depends on it.
  */
 #ifndef KNEEOPT_MODEL_H
 #define KNEEOPT_MODEL_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -34,6 +35,30 @@ extern "C" {
 #define KO_PATH_MAX 512       /* longest file name kept in params */
 #define KO_MAX_CTX 16         /* per-frame constants a model may keep */
 
+/* The cosine and sine of one angle a in degrees, cos(a * pi/180) and
+ * sin(a * pi/180), remembered for the next call with the same a (the key
+ * is a's bit pattern: -0.0 and +0.0 have different sines), so a recalled
+ * value is the very one the libm call gives.  Part of ko_model_scratch;
+ * only the models read it. */
+typedef struct ko_cossin_memo {
+    uint64_t bits; /* a's bit pattern */
+    int valid;
+    double c, s;
+} ko_cossin_memo;
+
+/* A cache a model may use between calls for one sweep; no result depends
+ * on it.  The hinged and natural models keep the cos and sin of their
+ * patellar angles of the last residual there, for the outputs at the
+ * solved state (the sweep's last residual is at that state), and the
+ * natural model the contact table's segment of the last frame (a hint:
+ * the same value for any).  Zero it before first use (= {0} or memset);
+ * then it may be used for any models in any order, but by one thread at a
+ * time (one per thread or per sweep). */
+typedef struct ko_model_scratch {
+    ko_cossin_memo angle[2]; /* the model's patellar angles */
+    size_t segment;          /* contact-table segment of the last frame */
+} ko_model_scratch;
+
 /* The inputs of one frame and the model's constants for it (anything
  * that depends on theta and fq only: trigonometry of the flexion angle,
  * points of the femur in the tibial frame, a contact-table lookup), so
@@ -42,6 +67,10 @@ typedef struct ko_frame_ctx {
     double theta;         /* knee flexion (deg) */
     double fq;            /* quadriceps force (N) */
     double c[KO_MAX_CTX]; /* model-private constants */
+    /* The caller's cache (see ko_model_scratch), or NULL: without one the
+     * model computes everything afresh.  A const context still lets the
+     * model write through it. */
+    ko_model_scratch *scratch;
 } ko_frame_ctx;
 
 /*
@@ -211,10 +240,16 @@ int ko_model_create(const ko_model_class *cls, const void *params,
 /* Frees a model; NULL is a no-op. */
 void ko_model_destroy(ko_model *m);
 
-/* Prepares the frame context for flexion theta (deg) and force fq (N).
- * Returns 0, or > 0 if the model is undefined at theta. */
+/* Prepares the frame context for flexion theta (deg) and force fq (N),
+ * without a scratch (ctx->scratch = NULL).  Returns 0, or > 0 if the model
+ * is undefined at theta. */
 int ko_model_frame(const ko_model *m, double theta, double fq,
                    ko_frame_ctx *ctx);
+/* As ko_model_frame, the context using the caller's scratch (zeroed
+ * before its first use; NULL is none): the same values, fewer operations
+ * along a sweep. */
+int ko_model_frame_scratch(const ko_model *m, double theta, double fq,
+                           ko_model_scratch *scratch, ko_frame_ctx *ctx);
 
 /* Convenience for tests and tools: the residual (and Jacobian, if J is not
  * NULL) at x for one frame, with the context built on the fly. */

@@ -64,7 +64,8 @@ int ko_spline1d_eval(const ko_spline1d *s, double x, double *y, double *dy);
  * holds x (any value; 0 to start), tried with its successor before the
  * binary search, and is set to the segment found.  The result is the same
  * bits as ko_spline1d_eval's for any guess.  Callers that evaluate at
- * increasing or nearby x (a flexion sweep) keep one cursor per thread.
+ * increasing or nearby x (a flexion sweep) keep one cursor per sweep
+ * (the natural model's is its ko_model_scratch's segment).
  */
 int ko_spline1d_eval_from(const ko_spline1d *s, double x, size_t *seg,
                           double *y, double *dy);

@@ -20,6 +20,7 @@
 #include "geom/spline_impl.h"
 #include "geom/vec2.h"
 #include "model/registry.h"
+#include "model/scratch.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -28,10 +29,6 @@
 #include <string.h>
 
 #define DEG (3.14159265358979323846 / 180.0)
-
-/* The last residual's cos, sin of alpha on this thread (vec2.h): the
- * outputs at a solved state reuse them. */
-static _Thread_local ko_cossin_memo alpha_memo;
 
 enum { PEN_PER_F = 8, PEN_PER_P = 4 }; /* samples per control interval */
 
@@ -309,8 +306,8 @@ static int residual(const void *self, const ko_frame_ctx *ctx, const double *x,
     const double Fr = x[0], Fpl = x[1], tp = x[2], tf = x[3];
     const double T[2] = {x[4], x[5]};
     const double ct = ctx->c[C_COS], st = ctx->c[C_SIN];
-    double ca, sa;
-    ko_cossin_deg_recall(&alpha_memo, x[6], DEG, &ca, &sa);
+    double ca, sa; /* kept in the scratch for the outputs */
+    ko_ctx_cossin(ctx, 0, x[6], &ca, &sa);
     double P[2], P1[2], P2[2], F[2], F1[2], F2[2];
 
     /* second derivatives only for the Jacobian */
@@ -477,7 +474,7 @@ static int outputs(const void *self, const ko_frame_ctx *ctx, const double *x,
     const hinged *h = self;
     const ko_hinged_params *p = &h->p;
     double ca, sa;
-    ko_cossin_deg_recall(&alpha_memo, x[6], DEG, &ca, &sa);
+    ko_ctx_cossin_recall(ctx, 0, x[6], &ca, &sa);
     double rpl[2], P[2], rr[2];
 
     /* ma_pl: distance from the hinge to the line through the ligament's two

@@ -191,12 +191,19 @@ int ko_model_create(const ko_model_class *cls, const void *params,
     return KO_OK;
 }
 
-int ko_model_frame(const ko_model *m, double theta, double fq,
-                   ko_frame_ctx *ctx)
+int ko_model_frame_scratch(const ko_model *m, double theta, double fq,
+                           ko_model_scratch *scratch, ko_frame_ctx *ctx)
 {
     ctx->theta = theta;
     ctx->fq = fq;
+    ctx->scratch = scratch;
     return m->cls->frame ? m->cls->frame(m->self, ctx) : 0;
+}
+
+int ko_model_frame(const ko_model *m, double theta, double fq,
+                   ko_frame_ctx *ctx)
+{
+    return ko_model_frame_scratch(m, theta, fq, NULL, ctx);
 }
 
 int ko_model_residual(const ko_model *m, double theta, double fq,

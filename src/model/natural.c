@@ -23,6 +23,7 @@
 #include "kneeopt/status.h"
 #include "geom/vec2.h"
 #include "model/registry.h"
+#include "model/scratch.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -31,10 +32,6 @@
 #include <string.h>
 
 #define DEG (3.14159265358979323846 / 180.0)
-
-/* The last residual's cos, sin of alpha and beta on this thread (vec2.h):
- * the outputs at a solved state reuse them. */
-static _Thread_local ko_cossin_memo alpha_memo, beta_memo;
 
 typedef struct natural {
     ko_natural_params p;
@@ -272,10 +269,6 @@ static void bounds(const void *self, double *lb, double *ub)
     ub[KO_NX_H] = n->p.pat_length;
 }
 
-/* The contact table's segment of the last frame on this thread: a sweep's
- * next frame is in it or the next (the value is the same for any). */
-static _Thread_local size_t contact_seg;
-
 /* Frame constants: c[0..1] = cos, sin theta; c[2] = P(theta) as a
  * fraction (the driver's pct_tib_plat); c[3..4] = the TF contact point on
  * the plateau, tibial frame. */
@@ -286,8 +279,14 @@ static int frame(const void *self, ko_frame_ctx *ctx)
     const natural *n = self;
     const ko_natural_params *p = &n->p;
     double pct;
-    if (ko_spline1d_eval_from(n->contact, ctx->theta, &contact_seg, &pct,
-                              NULL) != KO_OK)
+    /* A sweep's next frame is in the last frame's contact-table segment or
+     * the next (ctx->scratch->segment; the value is the same for any). */
+    const int rc =
+        ctx->scratch
+            ? ko_spline1d_eval_from(n->contact, ctx->theta,
+                                    &ctx->scratch->segment, &pct, NULL)
+            : ko_spline1d_eval(n->contact, ctx->theta, &pct, NULL);
+    if (rc != KO_OK)
         return 1; /* outside the table: never extrapolated */
     if (!(pct >= 0.0 && pct <= 100.0))
         return 1; /* the spline overshoots off the plateau here */
@@ -313,9 +312,9 @@ static int residual(const void *self, const ko_frame_ctx *ctx, const double *x,
     const double ct = ctx->c[C_COS], st = ctx->c[C_SIN];
     const double c1 = cos(x[5] * DEG), s1 = sin(x[5] * DEG);
     const double c2 = cos(x[6] * DEG), s2 = sin(x[6] * DEG);
-    double ca, sa, cb, sb;
-    ko_cossin_deg(&alpha_memo, x[7], DEG, &ca, &sa);
-    ko_cossin_deg(&beta_memo, x[8], DEG, &cb, &sb);
+    double ca, sa, cb, sb; /* kept in the scratch for the outputs */
+    ko_ctx_cossin(ctx, 0, x[7], &ca, &sa);
+    ko_ctx_cossin(ctx, 1, x[8], &cb, &sb);
     const double t = p->pat_thickness, Lp = p->pat_length;
     const double Lpl = p->lig_length;
     /* theta_q = theta (Table 1; YZ_resid sets params.theta_q = theta):
@@ -474,8 +473,8 @@ static int outputs(const void *self, const ko_frame_ctx *ctx, const double *x,
     const ko_natural_params *p = &n->p;
     const double fq = ctx->fq;
     double ca, sa, cb, sb;
-    ko_cossin_deg_recall(&alpha_memo, x[KO_NX_ALPHA], DEG, &ca, &sa);
-    ko_cossin_deg_recall(&beta_memo, x[KO_NX_BETA], DEG, &cb, &sb);
+    ko_ctx_cossin_recall(ctx, 0, x[KO_NX_ALPHA], &ca, &sa);
+    ko_ctx_cossin_recall(ctx, 1, x[KO_NX_BETA], &cb, &sb);
     const double Fpl = x[KO_NX_FPL], h = x[KO_NX_H], t = p->pat_thickness;
 
     /* The TF contact point (thesis eq. 21: moments about it) and the

@@ -381,6 +381,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
     history hist = {0};
     ko_solve_info info;
     ko_frame_ctx fctx;
+    ko_model_scratch scratch = {0}; /* the model's cache for this sweep */
     int rc, prev_reason = -1;
     double pending_fold = NAN; /* a fold not yet jumped across */
 
@@ -482,7 +483,7 @@ int ko_sweep_run(const ko_model *m, const double *theta, const double *fq,
             predict(nx, &hist, th, lb, ub, x);
             double xpred[KO_MAX_X];
             copy_x(xpred, x, nx);
-            if (ko_model_frame(m, th, f, &fctx) == 0) {
+            if (ko_model_frame_scratch(m, th, f, &scratch, &fctx) == 0) {
                 rc =
                     ko_newton_solve_frame(m, &fctx, w, lb, ub, x, &opts, &info);
             } else {
