@@ -83,7 +83,17 @@ KO_INLINE int eval(const int n, const ko_model *m, const ko_frame_ctx *ctx,
     int rc = m->cls->residual(m->self, ctx, x, f, J);
     if (rc != 0)
         return rc;
-    double s = 0.0, mx = 0.0, jm = 0.0, js = 0.0;
+    double s = 0.0, mx = 0.0;
+    /* J's max and sum in four interleaved partial reductions (by column
+     * mod 4), not one chain of 81 dependent additions and maxima: the
+     * max of non-negative numbers is the same value in any order, so jm
+     * is the sequential loop's bits (a NaN is skipped by both); the sum
+     * only tells whether some entry is NaN or inf, which any order shows,
+     * and neither order overflows while every entry is at most
+     * DBL_MAX / (2 n^2); above that (an inf entry too) the one-chain sum
+     * decides, as before, since the order can then decide an overflow
+     * (test_solver). */
+    double jm4[4] = {0.0, 0.0, 0.0, 0.0}, js4[4] = {0.0, 0.0, 0.0, 0.0};
     for (int i = 0; i < n; i++) {
         f[i] *= w[i];
         s += f[i] * f[i];
@@ -93,9 +103,18 @@ KO_INLINE int eval(const int n, const ko_model *m, const ko_frame_ctx *ctx,
             for (int j = 0; j < n; j++) {
                 J[i * n + j] *= w[i];
                 a = fabs(J[i * n + j]);
-                jm = a > jm ? a : jm;
-                js += a; /* NaN or inf anywhere shows in the sum */
+                jm4[j & 3] = a > jm4[j & 3] ? a : jm4[j & 3];
+                js4[j & 3] += a; /* NaN or inf anywhere shows in the sum */
             }
+    }
+    double jm = jm4[0];
+    for (int k = 1; k < 4; k++)
+        jm = jm4[k] > jm ? jm4[k] : jm;
+    double js = (js4[0] + js4[1]) + (js4[2] + js4[3]);
+    if (J && jm > DBL_MAX / (2.0 * n * n)) {
+        js = 0.0;
+        for (int q = 0; q < n * n; q++)
+            js += fabs(J[q]);
     }
     if (!isfinite(s) || !isfinite(js))
         return 2;
