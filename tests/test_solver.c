@@ -9,6 +9,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -267,6 +268,71 @@ static void newton_solves_a_linear_system_in_one_step(void **state)
                 fabs(x[2] - 4) < 1e-12);
 }
 
+/* A 3x3 Jacobian of entries +-jac_scale (nonsingular: det = -4
+ * jac_scale^3), J[0] replaced by jac_first and J[5] by jac_poison when
+ * those are not 0; the residual x - (1, 2, 3) stays small. */
+static double jac_scale, jac_first, jac_poison;
+static int f_big_jacobian(double th, const double *x, double *f, double *J)
+{
+    (void)th;
+    static const double S[9] = {1, 1, -1, 1, -1, 1, -1, 1, 1};
+    for (int i = 0; i < 3; i++)
+        f[i] = x[i] - (double)(i + 1);
+    if (J) {
+        for (int q = 0; q < 9; q++)
+            J[q] = jac_scale * S[q];
+        if (jac_first != 0.0)
+            J[0] = jac_first;
+        if (jac_poison != 0.0)
+            J[5] = jac_poison;
+    }
+    return 0;
+}
+
+/* Newton calls a Jacobian non-finite exactly when the sum of its |J_ij|
+ * in row order is not finite (an entry NaN or inf, or the 9 finite
+ * entries summing past DBL_MAX = 1.7977e308), however the sum is
+ * gathered: 9 x 1.99e307 = 1.791e308 is finite (a Newton step is then
+ * tried), 9 x 2.0e307 = 1.8e308 is not.  In row order DBL_MAX followed by
+ * eight 2^969 stays DBL_MAX (each addition is below half its ulp 2^971),
+ * while a sum of three of the small ones added to DBL_MAX would round to
+ * inf: the order matters there, and the verdict is the row order's. */
+static void newton_tells_a_nonfinite_jacobian_from_a_large_one(void **state)
+{
+    (void)state;
+    const struct {
+        double scale, first, poison;
+        int nonfinite;
+    } cs[] = {
+        {1.99e307, 0, 0, 0},  {2.0e307, 0, 0, 1},       {1e307, 0, 9e307, 0},
+        {1e307, 0, 1e308, 1}, {0x1p969, DBL_MAX, 0, 0}, {1.0, 0, NAN, 1},
+        {1.0, 0, -NAN, 1},    {1.0, 0, HUGE_VAL, 1},    {1.0, 0, -HUGE_VAL, 1},
+    };
+    for (size_t k = 0; k < sizeof cs / sizeof cs[0]; k++) {
+        jac_scale = cs[k].scale;
+        jac_first = cs[k].first;
+        jac_poison = cs[k].poison;
+        toy t = {.n = 3, .f = f_big_jacobian};
+        ko_model_class c = toy_class(3);
+        ko_model m = {&c, &t};
+        double x[3] = {0, 0, 0}, w[3] = {1, 1, 1};
+        double lb[3] = {-1e9, -1e9, -1e9}, ub[3] = {1e9, 1e9, 1e9};
+        ko_solver_opts o;
+        ko_solver_opts_resolve(NULL, &o);
+        ko_solve_info info;
+        assert_int_equal(ko_newton_solve(&m, 0, 1, w, lb, ub, x, &o, &info),
+                         KO_OK);
+        assert_false(info.converged);
+        if (cs[k].nonfinite) {
+            assert_int_equal(info.reason, KO_REASON_NONFINITE);
+            assert_int_equal(info.nfev, 1);
+        } else {
+            assert_int_not_equal(info.reason, KO_REASON_NONFINITE);
+            assert_true(info.nfev > 1); /* a step was tried */
+        }
+    }
+}
+
 static void weights_change_the_test_not_the_root(void **state)
 {
     (void)state;
@@ -505,6 +571,7 @@ int main(void)
         cmocka_unit_test(lm_finds_known_roots),
         cmocka_unit_test(newton_solves_a_linear_system_in_one_step),
         cmocka_unit_test(weights_change_the_test_not_the_root),
+        cmocka_unit_test(newton_tells_a_nonfinite_jacobian_from_a_large_one),
         cmocka_unit_test(
             solvers_report_a_root_outside_the_box_with_its_bound_reason),
         cmocka_unit_test(solvers_fail_cleanly_without_a_root),
