@@ -73,11 +73,16 @@ static void hist_push(history *h, double theta, double fq, const double *x,
  * newest gap is the uneven one), and beyond two previous steps the guess
  * is the newest state: high-order extrapolation far out is worse than
  * none. */
+static inline double clamp(double x, double lb, double ub)
+{
+    double v = x < lb ? lb : x;
+    return v > ub ? ub : v;
+}
+
 static void predict(int nx, const history *h, double theta, const double *lb,
                     const double *ub, double *x)
 {
     const state *c = &HS(h)[h->n - 1];
-    copy_x(x, c->x, nx);
     if (h->n >= 2) {
         double last = c->theta - HS(h)[h->n - 2].theta;
         int m = h->n;
@@ -104,30 +109,32 @@ static void predict(int nx, const history *h, double theta, const double *lb,
                  * by 1e-9 of the last step's change at most, far inside
                  * what Newton corrects). */
                 for (int d = 0; d < nx; d++)
-                    x[d] = q[0].x[d] - 5.0 * q[1].x[d] + 10.0 * q[2].x[d] -
-                           10.0 * q[3].x[d] + 5.0 * q[4].x[d];
-                m = 0; /* done */
-            } else {
-                for (int i = 0; i < m; i++) {
-                    L[i] = 1.0;
-                    for (int j = 0; j < m; j++)
-                        if (j != i)
-                            L[i] *= (theta - q[j].theta) /
-                                    (q[i].theta - q[j].theta);
-                }
+                    x[d] =
+                        clamp(q[0].x[d] - 5.0 * q[1].x[d] + 10.0 * q[2].x[d] -
+                                  10.0 * q[3].x[d] + 5.0 * q[4].x[d],
+                              lb[d], ub[d]);
+                return;
             }
-            for (int d = 0; m > 0 && d < nx; d++) {
+            for (int i = 0; i < m; i++) {
+                L[i] = 1.0;
+                for (int j = 0; j < m; j++)
+                    if (j != i)
+                        L[i] *=
+                            (theta - q[j].theta) / (q[i].theta - q[j].theta);
+            }
+            /* m >= 2 here: every unknown is written */
+            for (int d = 0; d < nx; d++) {
                 double v = 0.0;
                 for (int i = 0; i < m; i++)
                     v += L[i] * q[i].x[d];
-                x[d] = v;
+                x[d] = clamp(v, lb[d], ub[d]);
             }
+            return;
         }
     }
-    for (int i = 0; i < nx; i++) {
-        double v = x[i] < lb[i] ? lb[i] : x[i];
-        x[i] = v > ub[i] ? ub[i] : v;
-    }
+    /* the guess is the newest state */
+    for (int i = 0; i < nx; i++)
+        x[i] = clamp(c->x[i], lb[i], ub[i]);
 }
 
 /* Did Newton land off the branch?  On a smooth branch the predictor's
