@@ -575,8 +575,11 @@ static void a_scratch_changes_no_bit_of_any_model(void **state)
         const double th = (i % 37 == 0) ? 120.0 * urand(&seed)
                                         : fmod(0.2 * i, 120.0);
         ko_frame_ctx c0, c1;
-        memset(&c0, 0, sizeof c0);
-        memset(&c1, 0, sizeof c1);
+        /* the same non-zero fill in both: ko_model_frame must itself set
+         * c0.scratch to NULL (a stale pointer there would be written
+         * through), and c[] entries a model leaves unset compare equal */
+        memset(&c0, 0xA5, sizeof c0);
+        memset(&c1, 0xA5, sizeof c1);
         const int r0 = ko_model_frame(m, th, 250.0, &c0);
         const int r1 = ko_model_frame_scratch(m, th, 250.0, &sc, &c1);
         assert_null(c0.scratch);
