@@ -153,13 +153,10 @@ static void eval_segment(const ko_spline1d *s, size_t i, double x, double *y,
         *dy = c[1] + t * (2.0 * c[2] + 3.0 * t * c[3]);
 }
 
-int ko_spline1d_eval(const ko_spline1d *s, double x, double *y, double *dy)
+/* Binary search for the segment [x_i, x_{i+1}] holding x (in range); the
+ * last knot belongs to the last segment. */
+static inline size_t find_segment(const ko_spline1d *s, double x)
 {
-    /* The comparisons are false for NaN, so NaN is refused too. */
-    if (!(x >= s->x[0] && x <= s->x[s->n - 1]))
-        return KO_ERR_RANGE;
-    /* Binary search for the segment [x_i, x_{i+1}] holding x; the last
-     * knot belongs to the last segment. */
     size_t a = 0, b = s->n - 1;
     while (b - a > 1) {
         size_t mid = a + (b - a) / 2;
@@ -168,7 +165,15 @@ int ko_spline1d_eval(const ko_spline1d *s, double x, double *y, double *dy)
         else
             a = mid;
     }
-    eval_segment(s, a, x, y, dy);
+    return a;
+}
+
+int ko_spline1d_eval(const ko_spline1d *s, double x, double *y, double *dy)
+{
+    /* The comparisons are false for NaN, so NaN is refused too. */
+    if (!(x >= s->x[0] && x <= s->x[s->n - 1]))
+        return KO_ERR_RANGE;
+    eval_segment(s, find_segment(s, x), x, y, dy);
     return KO_OK;
 }
 
@@ -194,15 +199,7 @@ int ko_spline1d_eval_from(const ko_spline1d *s, double x, size_t *seg,
         eval_segment(s, a + 1, x, y, dy);
         return KO_OK;
     }
-    a = 0;
-    size_t b = s->n - 1;
-    while (b - a > 1) {
-        size_t mid = a + (b - a) / 2;
-        if (x < s->x[mid])
-            b = mid;
-        else
-            a = mid;
-    }
+    a = find_segment(s, x);
     *seg = a;
     eval_segment(s, a, x, y, dy);
     return KO_OK;
