@@ -45,6 +45,22 @@ static double urand(uint64_t *s)
 }
 
 
+/* A random state of the Jacobian tests' box (the thesis sweep's, with
+ * forces of both signs and patellar angles from -40 to 80 deg) into x;
+ * returns a flexion angle drawn before it, 0..90 deg. */
+static double random_state(const double *ub, uint64_t *seed, double *x)
+{
+    double theta = 90.0 * urand(seed);
+    x[0] = -500 + 3000 * urand(seed);
+    x[1] = -500 + 3000 * urand(seed);
+    x[2] = 0.01 + (ub[2] - 0.02) * urand(seed);
+    x[3] = 0.01 + (ub[3] - 0.02) * urand(seed);
+    x[4] = -4 + 6 * urand(seed);
+    x[5] = 5 + 8 * urand(seed);
+    x[6] = -40 + 120 * urand(seed);
+    return theta;
+}
+
 static void hinged_jacobian_matches_finite_differences(void **state)
 {
     (void)state;
@@ -56,14 +72,7 @@ static void hinged_jacobian_matches_finite_differences(void **state)
      * forces of both signs and patellar angles from -40 to 80 deg. */
     for (int k = 0; k < 400; k++) {
         double x[7];
-        double theta = 90.0 * urand(&seed);
-        x[0] = -500 + 3000 * urand(&seed);
-        x[1] = -500 + 3000 * urand(&seed);
-        x[2] = 0.01 + (ub[2] - 0.02) * urand(&seed);
-        x[3] = 0.01 + (ub[3] - 0.02) * urand(&seed);
-        x[4] = -4 + 6 * urand(&seed);
-        x[5] = 5 + 8 * urand(&seed);
-        x[6] = -40 + 120 * urand(&seed);
+        double theta = random_state(ub, &seed, x);
         check_jacobian(m, theta, 1000.0 * urand(&seed) + 1.0, x);
     }
     ko_model_destroy(m);
@@ -81,14 +90,7 @@ static void hinged_jacobian_writes_every_entry(void **state)
     uint64_t seed = 0x9E3779B97F4A7C15ull;
     for (int k = 0; k < 100; k++) {
         double x[7], f[7], J0[49], Jn[49];
-        double theta = 90.0 * urand(&seed);
-        x[0] = -500 + 3000 * urand(&seed);
-        x[1] = -500 + 3000 * urand(&seed);
-        x[2] = 0.01 + (ub[2] - 0.02) * urand(&seed);
-        x[3] = 0.01 + (ub[3] - 0.02) * urand(&seed);
-        x[4] = -4 + 6 * urand(&seed);
-        x[5] = 5 + 8 * urand(&seed);
-        x[6] = -40 + 120 * urand(&seed);
+        double theta = random_state(ub, &seed, x);
         for (int i = 0; i < 49; i++) {
             J0[i] = 0.0;
             Jn[i] = NAN;

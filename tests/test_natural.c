@@ -98,6 +98,18 @@ static void sweep(const ko_model *m, double theta0, double step, int n,
 }
 
 
+/* A random state of the box [lb, ub] into x, a force the box leaves
+ * unbounded drawn from -500 to 1000 N (either sign). */
+static void random_state(const double *lb, const double *ub, uint64_t *seed,
+                         double *x)
+{
+    for (int i = 0; i < N; i++) {
+        double lo = isfinite(lb[i]) ? lb[i] : -500.0;
+        double hi = isfinite(ub[i]) ? ub[i] : 1000.0;
+        x[i] = lo + (hi - lo) * urand(seed);
+    }
+}
+
 static void natural_jacobian_matches_finite_differences(void **state)
 {
     (void)state;
@@ -109,11 +121,7 @@ static void natural_jacobian_matches_finite_differences(void **state)
      * the box does not bound), flexion over the table's 0..120 deg. */
     for (int k = 0; k < 1000; k++) {
         double x[N];
-        for (int i = 0; i < N; i++) {
-            double lo = isfinite(lb[i]) ? lb[i] : -500.0;
-            double hi = isfinite(ub[i]) ? ub[i] : 1000.0;
-            x[i] = lo + (hi - lo) * urand(&seed);
-        }
+        random_state(lb, ub, &seed, x);
         check_jacobian(m, 120.0 * urand(&seed), 1.0 + 999.0 * urand(&seed), x);
     }
     ko_model_destroy(m);
@@ -131,11 +139,7 @@ static void natural_jacobian_writes_every_entry(void **state)
     uint64_t seed = 0x9E3779B97F4A7C15ull;
     for (int k = 0; k < 100; k++) {
         double x[N], f[N], J0[N * N], Jn[N * N];
-        for (int i = 0; i < N; i++) {
-            double lo = isfinite(lb[i]) ? lb[i] : -500.0;
-            double hi = isfinite(ub[i]) ? ub[i] : 1000.0;
-            x[i] = lo + (hi - lo) * urand(&seed);
-        }
+        random_state(lb, ub, &seed, x);
         const double theta = 120.0 * urand(&seed);
         for (int i = 0; i < N * N; i++) {
             J0[i] = 0.0;
