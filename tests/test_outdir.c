@@ -572,6 +572,81 @@ static void links_fifos_and_storeless_resumes_are_refused(void **state)
     free(kept);
 }
 
+/* An output that cannot be written (its directory missing, or a regular
+ * file in the way) fails with exit 1 (README: an output that could not
+ * be written) and a message naming it, before the work.  Before, evaluate,
+ * animate and report did all their work first and failed at the end.
+ * "Before the work" is seen by giving each command an input its work
+ * would refuse with exit 2 (a nominal design that does not assemble, a
+ * damaged run.json, a summary.csv without its columns): the output's
+ * error must come first. */
+static void unwritable_outputs_fail_before_the_work(void **state)
+{
+    (void)state;
+    char file[300], bad[2][400], run[300], study[300], p[400];
+    snprintf(file, sizeof file, "%s/a_file", tmpdir);
+    write_file(file, "x\n");
+    snprintf(bad[0], sizeof bad[0], "%s/missing/dir/out", tmpdir);
+    snprintf(bad[1], sizeof bad[1], "%s/out", file);
+    /* the work would meet a run record that is no JSON ... */
+    snprintf(run, sizeof run, "%s/damaged_run", tmpdir);
+    mkdir(run, 0777);
+    snprintf(p, sizeof p, "%s/run.json", run);
+    write_file(p, "{\n");
+    snprintf(p, sizeof p, "%s/pareto.csv", run);
+    write_file(p, "index\n");
+    /* ... and a study summary without its columns */
+    snprintf(study, sizeof study, "%s/damaged_study", tmpdir);
+    mkdir(study, 0777);
+    snprintf(p, sizeof p, "%s/summary.csv", study);
+    write_file(p, "case,x\n0,1\n");
+    const char *noassemble = "solver.initial_guess.alpha=1000";
+    for (int b = 0; b < 2; b++) {
+        const char *o = bad[b];
+        const char *cmds[][8] = {
+            {"evaluate", DESIGN, "--set", noassemble, "-o", o, NULL},
+            {"evaluate", DESIGN, "--set", noassemble, "--curves", o, NULL},
+            {"evaluate", DESIGN, "--set", noassemble, "--plot", o, NULL},
+            {"animate", DESIGN, "--set", noassemble, "-o", o, NULL},
+            {"sweep", DESIGN, "--set", "hinge.x=3.9", "--set", noassemble,
+             "-o", o},
+            {"sweep", DESIGN, "--set", "hinge.x=3.9", "--set", noassemble,
+             "--plot", o},
+            {"report", run, "-o", o, NULL},
+            {"report", study, "-o", o, NULL}};
+        for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
+            cli_result r = cli_run(cmds[i][0], cmds[i][1], cmds[i][2],
+                                   cmds[i][3], cmds[i][4], cmds[i][5],
+                                   cmds[i][6], cmds[i][7], NULL);
+            if (r.status != 1 || !strstr(r.err, o) || r.out[0])
+                fprintf(stderr, "%s %s %s: status %d, stderr:\n%s\n",
+                        cmds[i][0], cmds[i][2], cmds[i][4], r.status, r.err);
+            assert_int_equal(r.status, 1);
+            assert_non_null(strstr(r.err, o));
+            assert_string_equal(r.out, "");
+            cli_free(&r);
+        }
+        /* the commands that write a directory make it with its parents,
+         * and refuse a regular file in the way before the work */
+        if (b == 1) {
+            const char *dcmds[][8] = {
+                {"study", STUDY, "-o", o, "-q", NULL},
+                {"simulate", KO_SOURCE_DIR "/problems/hinged_simulator.yaml",
+                 "-o", o, "-q", NULL},
+                {"optimize", DESIGN, "-o", o, "--budget", "20", "-q", NULL}};
+            for (size_t i = 0; i < sizeof dcmds / sizeof dcmds[0]; i++) {
+                cli_result r = cli_run(dcmds[i][0], dcmds[i][1], dcmds[i][2],
+                                       dcmds[i][3], dcmds[i][4], dcmds[i][5],
+                                       dcmds[i][6], NULL);
+                assert_int_equal(r.status, 1);
+                assert_non_null(strstr(r.err, o));
+                cli_free(&r);
+            }
+        }
+    }
+    assert_false(exists_in(tmpdir, "missing"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -580,6 +655,7 @@ int main(void)
         cmocka_unit_test(resume_of_a_live_run_is_refused_naming_its_pid),
         cmocka_unit_test(any_earlier_output_makes_a_new_run_refuse),
         cmocka_unit_test(problem_file_is_never_an_output),
+        cmocka_unit_test(unwritable_outputs_fail_before_the_work),
         cmocka_unit_test(orphan_temporaries_are_removed_at_the_next_start),
         cmocka_unit_test(study_writes_only_into_an_empty_or_its_own_directory),
         cmocka_unit_test(

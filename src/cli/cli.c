@@ -1,5 +1,6 @@
 /* cli.c - command dispatch, help, version and the option parser. */
 #include "cli/cli.h"
+#include "io/atomic.h"
 #include "io/outdir.h"
 #include "kneeopt/design.h"
 #include "kneeopt/model.h"
@@ -537,6 +538,20 @@ int ko_cli_refuse_problem_output(FILE *err, const char *cmd,
                               "%s %s is the problem file being read: it "
                               "would be overwritten; choose another file",
                               what, path);
+}
+
+int ko_cli_probe_output(FILE *err, const char *path)
+{
+    if (!path || !strcmp(path, "-"))
+        return KO_EXIT_OK;
+    char msg[1024] = "";
+    ko_afile *probe = NULL;
+    if (ko_afile_open(path, &probe, msg, sizeof msg) != KO_OK) {
+        fprintf(err, "kneeopt: error: %s\n", msg);
+        return KO_EXIT_FAILURE;
+    }
+    ko_afile_abort(probe);
+    return KO_EXIT_OK;
 }
 
 static const char *skip_dot_slash(const char *s)

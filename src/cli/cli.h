@@ -54,6 +54,15 @@ int ko_cli_refuse_problem_output(FILE *err, const char *cmd,
                                  const char *problem, const char *what,
                                  const char *path);
 
+/* KO_EXIT_FAILURE (an output that cannot be written, README's exit
+ * statuses) with "kneeopt: error: cannot create 'PATH': ..." on err when
+ * file `path` cannot be created: its directory is missing, is a file, or
+ * is not writable.  It creates and removes the temporary that writing
+ * it will make (ko_afile_open), so that a command checks every output
+ * before its work rather than fail only after it.  NULL path or "-":
+ * KO_EXIT_OK. */
+int ko_cli_probe_output(FILE *err, const char *path);
+
 /* KO_EXIT_USAGE with a message when two output files of one command
  * (options what_a and what_b) are the same file, which would leave only
  * the one written last: the same name (after any leading "./") or, if

@@ -58,7 +58,9 @@ int ko_cmd_animate(int argc, char *const *argv, FILE *out, FILE *err)
         rc = KO_EXIT_USAGE;
         goto done;
     }
-    if ((rc = ko_cli_point_sweep(err, &pt, frames, NULL, &e)) != KO_EXIT_OK)
+    /* an unwritable page fails now, not after the work */
+    if ((rc = ko_cli_probe_output(err, c.output)) != KO_EXIT_OK ||
+        (rc = ko_cli_point_sweep(err, &pt, frames, NULL, &e)) != KO_EXIT_OK)
         goto done;
     /* a design whose geometry is invalid has no model: its page says so
      * and draws no bodies */

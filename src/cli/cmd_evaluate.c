@@ -166,6 +166,11 @@ int ko_cmd_evaluate(int argc, char *const *argv, FILE *out, FILE *err)
         fprintf(err, "kneeopt: error: out of memory\n");
         goto done;
     }
+    /* every output that cannot be written fails now, not after the work */
+    if ((rc = ko_cli_probe_output(err, output)) != KO_EXIT_OK ||
+        (rc = ko_cli_probe_output(err, curves)) != KO_EXIT_OK ||
+        (rc = ko_cli_probe_output(err, plot)) != KO_EXIT_OK)
+        goto done;
     if ((rc = ko_cli_point_sweep(err, &pt, frames, NULL, &e)) != KO_EXIT_OK)
         goto done;
     rc = KO_EXIT_FAILURE;

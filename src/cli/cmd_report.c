@@ -145,6 +145,12 @@ int ko_cmd_report(int argc, char *const *argv, FILE *out, FILE *err)
         snprintf(deflt, n, "%s/report.html", dir);
         output = deflt;
     }
+    /* an unwritable page fails now, not after reading the run (a store
+     * of 10^8 designs takes minutes) */
+    if ((rc = ko_cli_probe_output(err, output)) != KO_EXIT_OK) {
+        free(deflt);
+        return rc;
+    }
     char msg[1024] = "";
     ko_report_info info;
     double t0 = ko_now();

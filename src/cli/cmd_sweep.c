@@ -77,15 +77,9 @@ int ko_cmd_sweep(int argc, char *const *argv, FILE *out, FILE *err)
     /* Open the output before solving, so that an unwritable path fails
      * at once rather than after the work. */
     FILE *fp = out;
-    if (plot) {
-        /* an unwritable plot fails now, not after the work */
-        ko_afile *probe = NULL;
-        if (ko_afile_open(plot, &probe, msg, sizeof msg) != KO_OK) {
-            fprintf(err, "kneeopt: error: %s\n", msg);
-            goto done;
-        }
-        ko_afile_abort(probe);
-    }
+    /* an unwritable plot fails now, not after the work */
+    if (ko_cli_probe_output(err, plot) != KO_EXIT_OK)
+        goto done;
     if (output) {
         st = ko_afile_open(output, &af, msg, sizeof msg);
         if (st != KO_OK) {
