@@ -151,6 +151,33 @@ static void weights_that_accept_anything_are_refused(void **state)
     cli_free(&r);
 }
 
+/* Regression: a weight of 1e308 was accepted, and then every frame
+ * failed as nonfinite (the weighted residual of a force of the model's
+ * scale overflows Newton's sum of squares).  Weights above 1e100 are
+ * refused at their key (src/io/problem.c, KO_MAX_WEIGHT, says why that
+ * bound); 1e100 itself is accepted and its frames get a verdict. */
+static void weights_that_overflow_are_refused(void **state)
+{
+    (void)state;
+    int line;
+    const char *p = edited("hugew.yaml", "  weights: {Fr: 1,",
+                           "  weights: {Fr: 1, Fpl: 1e308, tp: 5, tf: 600, "
+                           "tx: 600, ty: 5000, alpha: 600}",
+                           &line);
+    expect_input_error(p, line, "solver.weights.Fpl", "at most 1e+100");
+    cli_result r = cli_run("sweep", THESIS, "--set",
+                           "solver.weights.alpha=1.0000001e100", NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "--set solver.weights.alpha"));
+    assert_non_null(strstr(r.err, "overflow"));
+    cli_free(&r);
+    r = cli_run("sweep", THESIS, "--set", "solver.weights.alpha=1e100", NULL);
+    assert_int_equal(r.status, 1); /* every frame stalls, none nonfinite */
+    assert_null(strstr(r.out, "nonfinite"));
+    assert_non_null(strstr(r.out, "stalled"));
+    cli_free(&r);
+}
+
 static void too_few_spline_points_are_rejected(void **state)
 {
     (void)state;
@@ -461,6 +488,7 @@ int main(void)
         cmocka_unit_test(nan_is_rejected_with_its_key),
         cmocka_unit_test(negative_length_is_rejected),
         cmocka_unit_test(weights_that_accept_anything_are_refused),
+        cmocka_unit_test(weights_that_overflow_are_refused),
         cmocka_unit_test(too_few_spline_points_are_rejected),
         cmocka_unit_test(wrong_type_is_rejected),
         cmocka_unit_test(unknown_model_lists_the_models),

@@ -30,6 +30,20 @@
  * convergence, in the equation's units (N, cm, or none): the models'
  * defaults keep 1e-9 (hinged) to 1e-6 (natural). */
 #define KO_MAX_ACCEPTED 1e-4
+/* Largest solver.weights value.  Why: Newton's merit sums the squares of
+ * the n <= KO_MAX_X = 16 weighted residuals, and its Levenberg-Marquardt
+ * fallback sums products of the weighted Jacobian's entries, so a frame
+ * fails as nonfinite, whatever the design, once some |w_i F_i| passes
+ * sqrt(DBL_MAX / 16) = 3.3e153.  The residuals' scale is the model's
+ * force scale: every frame is solved at the model's reference load
+ * (1000 N hinged, 250 N natural), and its equations are forces of that
+ * order, moments of them about lever arms of centimetres (up to 1e5
+ * N cm for arms of 100 cm) and lengths.  A weight of 1e100 keeps such a
+ * residual below 1e105, and overflows only for residuals above 3e53,
+ * some 1e48 times that scale, which leaves room for the far iterates of
+ * a poor start; 1e308 (accepted before) overflowed at every frame.  The
+ * models' own weights are at most 5000. */
+#define KO_MAX_WEIGHT 1e100
 
 /* Error at a node: "FILE:LINE: KEY: message". */
 int ko_ld_fail_at(loader *L, const ko_ynode *n, const char *key, int status,
@@ -932,6 +946,16 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
             if ((st = ko_ld_number(&L, k, "", 0.0, 1, HUGE_VAL, &w[i],
                                    &p->weights[i])))
                 goto fail;
+            if (p->weights[i] > KO_MAX_WEIGHT) {
+                st = ko_ld_fail_at(
+                    &L, ko_ynode_get(L.root, k), k, KO_ERR_RANGE,
+                    "%g is out of range; expected a weight > 0 and at "
+                    "most %g (a larger one times a residual of the "
+                    "model's force scale can overflow, and every frame "
+                    "would fail as nonfinite)",
+                    p->weights[i], KO_MAX_WEIGHT);
+                goto fail;
+            }
             snprintf(k, sizeof k, "solver.initial_guess.%s",
                      p->cls->x_names[i]);
             if ((st = ko_ld_number(&L, k, p->cls->x_units[i], lb[i], 0, ub[i],

@@ -59,7 +59,9 @@ static const key_row common_rows[] = {
      "last flexion angle (>= start); angles are start + i*step <= stop"},
     {"flexion.step", "deg", "yes", "flexion increment (> 0)"},
     {"solver.weights.NAME", "", "no",
-     "weight of the residual of unknown NAME's equation (> 0); default: "
+     "weight of the residual of unknown NAME's equation (> 0, at most "
+     "1e100: a larger one times a residual of the model's force scale "
+     "can overflow); default: "
      "the model's (for `hinged` the thesis's sensitivity-study weights). "
      "tolerance / weight, the residual the equation may keep, must be at "
      "most 1e-4"},
