@@ -292,6 +292,34 @@ static void budget_takes_scientific_forms_and_states_limits(void **state)
     cli_free(&r);
 }
 
+/* --threads 4097 (or 99999) was refused with "--threads needs a thread
+ * count >= 1", which the value was: the message now names the value and
+ * both limits, for every command that takes it. */
+static void threads_refusal_states_both_limits(void **state)
+{
+    (void)state;
+    static const char *const bad[] = {"4097", "0", "-1", "1e3", "abc", ""};
+    static const char *const cmds[][2] = {
+        {"optimize", DESIGN},
+        {"study", KO_SOURCE_DIR "/problems/thesis_joint_line.yaml"},
+        {"simulate", KO_SOURCE_DIR "/problems/hinged_simulator.yaml"}};
+    char dir[512], want[128];
+    snprintf(dir, sizeof dir, "%s/threads", tmpdir);
+    for (size_t c = 0; c < sizeof cmds / sizeof cmds[0]; c++)
+        for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+            cli_result r = cli_run(cmds[c][0], cmds[c][1], "-o", dir,
+                                   "--threads", bad[i], NULL);
+            assert_int_equal(r.status, 2);
+            snprintf(want, sizeof want,
+                     "--threads %s: expected a whole number of threads "
+                     "from 1 to 4096",
+                     bad[i]);
+            assert_contains(r.err, want);
+            cli_free(&r);
+        }
+    assert_int_not_equal(access(dir, F_OK), 0);
+}
+
 static void grid_says_when_it_runs_fewer_designs(void **state)
 {
     (void)state;
@@ -341,6 +369,7 @@ int main(void)
         cmocka_unit_test(misspelt_optional_key_gets_the_nearest),
         cmocka_unit_test(far_or_valid_keys_are_not_taken_for_typos),
         cmocka_unit_test(budget_takes_scientific_forms_and_states_limits),
+        cmocka_unit_test(threads_refusal_states_both_limits),
         cmocka_unit_test(grid_says_when_it_runs_fewer_designs),
         cmocka_unit_test(dash_is_refused_where_it_is_no_stream),
         cmocka_unit_test(fingerprint_is_what_the_file_means),

@@ -584,9 +584,11 @@ int ko_cli_threads_value(FILE *err, const char *cmd, const char *opt,
 {
     char *end;
     long t = value ? strtol(value, &end, 10) : 0;
-    if (!value || *end || t < 1 || t > 4096)
-        return ko_cli_usage_error(err, cmd, "%s needs a thread count >= 1",
-                                  opt);
+    if (!value || !*value || *end || t < 1 || t > 4096)
+        return ko_cli_usage_error(err, cmd,
+                                  "%s %s: expected a whole number of "
+                                  "threads from 1 to 4096",
+                                  opt, value ? value : "");
     *threads = (int)t;
     return KO_EXIT_OK;
 }

@@ -76,7 +76,8 @@ int ko_cli_refuse_same_output(FILE *err, const char *cmd, const char *what_a,
  * them. */
 void ko_cli_note_threads(FILE *err, int threads, int quiet);
 /* -j/--threads N of command cmd: N a whole number 1..4096 into *threads
- * and KO_EXIT_OK, else the usage error (naming option opt). */
+ * and KO_EXIT_OK, else the usage error (naming option opt, the value and
+ * both limits: 4097 is refused too, not only 0). */
 int ko_cli_threads_value(FILE *err, const char *cmd, const char *opt,
                          const char *value, int *threads);
 
