@@ -528,6 +528,29 @@ static void bad_trial_files_exit_2_naming_them(void **state)
          "theta_vec (deg),alpha_vec (deg),Fq_vec (N),PF_vec (N),"
          "PTMA_vec (mm)\n",
          "rows.csv: no samples after the header"},
+        /* finite but absurd samples: before, each went through the
+         * filter with exit 0 (an RMSE of inf in rmse.csv, left out of
+         * the mean; a trial cut after one frame at -7e291 deg) */
+        {"spike_fr.csv",
+         "theta_vec (deg),alpha_vec (deg),Fq_vec (N),PF_vec (N),"
+         "PTMA_vec (mm)\n20,3,100,50,47\n21,3,100,1e308,47\n",
+         "spike_fr.csv:3: column 4: Fr 1e+308 N is outside -1e+12 to "
+         "1e+12 N"},
+        {"spike_theta.csv",
+         "theta_vec (deg),alpha_vec (deg),Fq_vec (N),PF_vec (N),"
+         "PTMA_vec (mm)\n20,3,100,50,47\n1e5,3,100,50,47\n",
+         "spike_theta.csv:3: column 1: theta 100000 deg is outside -90 to "
+         "180 deg"},
+        {"spike_alpha.csv",
+         "theta_vec (deg),alpha_vec (deg),Fq_vec (N),PF_vec (N),"
+         "PTMA_vec (mm)\n20,-400,100,50,47\n",
+         "spike_alpha.csv:2: column 2: alpha -400 deg is outside -360 to "
+         "360 deg"},
+        {"spike_mapl.csv",
+         "theta_vec (deg),alpha_vec (deg),Fq_vec (N),PF_vec (N),"
+         "PTMA_vec (m)\n20,3,100,50,47\n",
+         "spike_mapl.csv:2: column 5: ma_pl 4700 cm is outside -1000 to "
+         "1000 cm"},
         {"short.csv",
          "theta_vec (deg),alpha_vec (deg),Fq_vec (N),PF_vec (N),"
          "PTMA_vec (mm)\n20,3,100,50\n",
@@ -589,6 +612,16 @@ static void bad_trial_files_exit_2_naming_them(void **state)
         assert_non_null(strstr(r.err, "simulate.trials[0]"));
         cli_free(&r);
     }
+    /* a .mat sample out of its channel's range names the variable and
+     * the sample: the shipped trial's moment arms (mm) read as metres */
+    problem_with_trials(pf, KO_SOURCE_DIR "/problems/data/simulator/trial1.mat",
+                        "  units: {ma_pl: m}\n");
+    r = cli_run("simulate", pf, "-o", tmpdir, NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "trial1.mat: variable 'PTMA_vec', sample 1: "
+                                  "ma_pl "));
+    assert_non_null(strstr(r.err, "cm is outside -1000 to 1000 cm"));
+    cli_free(&r);
     /* an unknown unit in the problem file names its key */
     problem_with_trials(pf, KO_SOURCE_DIR "/problems/data/simulator/trial1.mat",
                         "  units: {ma_pl: furlong}\n");

@@ -59,6 +59,53 @@ static int check_time(const char *path, const double *t, size_t n, double fs,
     return KO_OK;
 }
 
+/* The range a sample of channel c must lie in, in kneeopt's units, or 0
+ * when the channel has none (the time: check_time).  Why: a finite but
+ * absurd sample (a sensor spike of 1e308 N, a flexion of 1e5 deg) went
+ * through the filter into the comparison unflagged: an RMSE of inf in
+ * rmse.csv, left out of the mean without a word, or a trial cut after
+ * one frame at a flexion of -7e291 deg, all with exit 0.  The limits are
+ * far beyond any knee simulator's readings and keep every square of the
+ * RMSE finite: the flexion range a problem file may sweep, a patellar
+ * angle of a turn either way, forces up to quadriceps.force's limit,
+ * moment arms up to 10 m. */
+static int channel_range(int c, double *lo, double *hi, const char **what)
+{
+    switch (c) {
+    case KO_CH_THETA:
+        *lo = -90.0, *hi = 180.0, *what = "the flexion range a problem may sweep";
+        return 1;
+    case KO_CH_ALPHA:
+        *lo = -360.0, *hi = 360.0, *what = "a turn either way";
+        return 1;
+    case KO_CH_FQ:
+    case KO_CH_FR:
+        *lo = -1e12, *hi = 1e12, *what = "forces up to quadriceps.force's limit";
+        return 1;
+    case KO_CH_MAPL:
+        *lo = -1e3, *hi = 1e3, *what = "moment arms up to 10 m";
+        return 1;
+    default:
+        return 0;
+    }
+}
+
+/* KO_OK if sample x of series c (converted) is in its channel's range,
+ * else KO_ERR_INPUT with "AT: NAME X UNIT is outside LO to HI UNIT
+ * (WHY)" in err, AT naming the file and the line or variable. */
+static int check_range(int c, double x, const char *at, char *err,
+                       size_t errlen)
+{
+    double lo, hi;
+    const char *what;
+    if (!channel_range(c, &lo, &hi, &what) || (x >= lo && x <= hi))
+        return KO_OK;
+    snprintf(err, errlen, "%s: %s %g %s is outside %g to %g %s (%s)", at,
+             ko_channel_name(c), x, ko_channel_unit(c), lo, hi,
+             ko_channel_unit(c), what);
+    return KO_ERR_INPUT;
+}
+
 static int alloc_raw(ko_trial_raw *raw, size_t n, int with_time)
 {
     raw->n = n;
@@ -310,6 +357,11 @@ int ko_trial_parse_csv(const char *path, const char *text, size_t len,
                 st = KO_ERR_INPUT;
                 goto done;
             }
+            char at[1100];
+            snprintf(at, sizeof at, "%s:%d: column %d", path, it.lineno,
+                     col[c] + 1);
+            if ((st = check_range(c, x, at, err, errlen)) != KO_OK)
+                goto done;
             (c == KO_NCH ? raw->time : raw->ch[c])[n] = x;
         }
         lines[n] = it.lineno;
@@ -470,6 +522,11 @@ static int read_mat(const char *path, const char *text, size_t tlen,
                              path, name, i + 1, x,
                              isfinite(x) ? " once converted" : "");
                     st = KO_ERR_INPUT;
+                } else if (c < KO_NCH) {
+                    char at[1100];
+                    snprintf(at, sizeof at, "%s: variable '%s', sample %zu",
+                             path, name, i + 1);
+                    st = check_range(c, fac * x, at, err, errlen);
                 }
                 dst[i] = fac * x;
             }
