@@ -8,6 +8,7 @@
 #include "kneeopt/status.h"
 #include "kneeopt/version.h"
 
+#include <errno.h>
 #include <omp.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -544,6 +545,20 @@ int ko_cli_probe_output(FILE *err, const char *path)
 {
     if (!path || !strcmp(path, "-"))
         return KO_EXIT_OK;
+    /* A device or FIFO (/dev/null, /dev/stdout on a pipe, a named pipe)
+     * is written in place (ko_afile_open): opening it now and closing it
+     * again would hand a FIFO's reader an end of file, so that it exits
+     * and the real write then blocks for ever.  Ask for write access
+     * instead, which opens nothing. */
+    struct stat sb;
+    if (stat(path, &sb) == 0 && !S_ISREG(sb.st_mode) && !S_ISDIR(sb.st_mode)) {
+        if (access(path, W_OK) != 0) {
+            fprintf(err, "kneeopt: error: cannot open '%s' for writing: %s\n",
+                    path, strerror(errno));
+            return KO_EXIT_FAILURE;
+        }
+        return KO_EXIT_OK;
+    }
     char msg[1024] = "";
     ko_afile *probe = NULL;
     if (ko_afile_open(path, &probe, msg, sizeof msg) != KO_OK) {

@@ -59,7 +59,9 @@ int ko_cli_refuse_problem_output(FILE *err, const char *cmd,
  * file `path` cannot be created: its directory is missing, is a file, or
  * is not writable.  It creates and removes the temporary that writing
  * it will make (ko_afile_open), so that a command checks every output
- * before its work rather than fail only after it.  NULL path or "-":
+ * before its work rather than fail only after it.  A device or FIFO,
+ * which is written in place, is only checked for write access (opening
+ * a FIFO would give its reader an end of file).  NULL path or "-":
  * KO_EXIT_OK. */
 int ko_cli_probe_output(FILE *err, const char *path);
 
