@@ -35,14 +35,26 @@
  * fallback sums products of the weighted Jacobian's entries, so a frame
  * fails as nonfinite, whatever the design, once some |w_i F_i| passes
  * sqrt(DBL_MAX / 16) = 3.3e153.  The residuals' scale is the model's
- * force scale: every frame is solved at the model's reference load
- * (1000 N hinged, 250 N natural), and its equations are forces of that
- * order, moments of them about lever arms of centimetres (up to 1e5
- * N cm for arms of 100 cm) and lengths.  A weight of 1e100 keeps such a
- * residual below 1e105, and overflows only for residuals above 3e53,
- * some 1e48 times that scale, which leaves room for the far iterates of
- * a poor start; 1e308 (accepted before) overflowed at every frame.  The
- * models' own weights are at most 5000. */
+ * force scale: a model with forces (hinged, natural: fq_ref > 0) solves
+ * every frame at its reference load (1000 N hinged, 250 N natural;
+ * ko_sweep_run), whatever the frame's own load is (quadriceps.force, a
+ * load table, simulate's measured Fq of up to 1e12 N times a
+ * calibration of up to 1e12), and scales the forces to that load only
+ * afterwards; its equations are forces of that order, moments of them
+ * about lever arms of centimetres (up to 1e5 N cm for arms of 100 cm)
+ * and lengths.  A weight of 1e100 keeps such a residual below 1e105,
+ * and overflows only for residuals above 3e53, some 1e48 times that
+ * scale, which leaves room for the far iterates of a poor start.
+ * Measured on hinged_thesis.yaml (one weight set, Fr or alpha): 1e101
+ * to 1e150 stall its frames, 1e155 and above (1e308 was accepted
+ * before) make all 451 nonfinite; simulate of hinged_simulator.yaml
+ * with calibration 1e12 and Fr's weight 1e100 has no nonfinite frame
+ * either.  The bound only keeps the arithmetic
+ * finite: weights far below it are useless too, since tolerance /
+ * weight below the rounding of the equation's values cannot be reached
+ * (alpha's equation, a ligament length of 6.9 cm: 1e6 converges all
+ * 451 frames, 1e7 to 1e10 stall 3 or 4, 1e20 all of them).  The models'
+ * own weights are at most 5000. */
 #define KO_MAX_WEIGHT 1e100
 
 /* Error at a node: "FILE:LINE: KEY: message". */
@@ -950,9 +962,8 @@ int ko_problem_load(const char *path, const char *const *sets, size_t nsets,
                 st = ko_ld_fail_at(
                     &L, ko_ynode_get(L.root, k), k, KO_ERR_RANGE,
                     "%g is out of range; expected a weight > 0 and at "
-                    "most %g (a larger one times a residual of the "
-                    "model's force scale can overflow, and every frame "
-                    "would fail as nonfinite)",
+                    "most %g (above it the weighted residuals can "
+                    "overflow)",
                     p->weights[i], KO_MAX_WEIGHT);
                 goto fail;
             }

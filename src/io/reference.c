@@ -60,8 +60,10 @@ static const key_row common_rows[] = {
     {"flexion.step", "deg", "yes", "flexion increment (> 0)"},
     {"solver.weights.NAME", "", "no",
      "weight of the residual of unknown NAME's equation (> 0, at most "
-     "1e100: a larger one times a residual of the model's force scale "
-     "can overflow); default: "
+     "1e100, above which the weighted residuals can overflow; frames "
+     "stall long before, once tolerance / weight is below the rounding "
+     "of the equation's values, about 1e-15 for lengths of centimetres); "
+     "default: "
      "the model's (for `hinged` the thesis's sensitivity-study weights). "
      "tolerance / weight, the residual the equation may keep, must be at "
      "most 1e-4"},
