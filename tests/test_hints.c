@@ -313,10 +313,48 @@ static void threads_refusal_states_both_limits(void **state)
             snprintf(want, sizeof want,
                      "--threads %s: expected a whole number of threads "
                      "from 1 to 4096",
-                     bad[i]);
+                     *bad[i] ? bad[i] : "''");
             assert_contains(r.err, want);
             cli_free(&r);
         }
+    assert_int_not_equal(access(dir, F_OK), 0);
+}
+
+/* Regression: a bad value given as --name=value was named twice,
+ * "--threads=5000 5000: expected ..." (the option's text kept its
+ * "=value" and the message added the value), and an empty one as
+ * "--threads= : ...".  Each refusal names the option and its value once,
+ * an empty value as '' and a missing one as "(no value)"; an unknown
+ * option is still quoted whole. */
+static void option_value_errors_name_the_option_once(void **state)
+{
+    (void)state;
+    static const char *const cases[][3] = {
+        {"optimize", "--threads=5000", "--threads 5000: expected"},
+        {"optimize", "-j=0", "-j 0: expected"},
+        {"optimize", "--threads=", "--threads '': expected"},
+        {"optimize", "--threads", "--threads (no value): expected"},
+        {"optimize", "--budget=abc", "--budget abc: expected"},
+        {"optimize", "-n=", "-n '': expected"},
+        {"optimize", "--algorithm=foo", "--algorithm foo: unknown"},
+        {"study", "--threads=0", "--threads 0: expected"},
+        {"simulate", "-j=4097", "-j 4097: expected"},
+        {"optimize", "--frobnicate=2", "unknown option '--frobnicate=2'"},
+    };
+    static const char *const problems[] = {
+        DESIGN, KO_SOURCE_DIR "/problems/thesis_joint_line.yaml",
+        KO_SOURCE_DIR "/problems/hinged_simulator.yaml"};
+    char dir[512];
+    snprintf(dir, sizeof dir, "%s/optname", tmpdir);
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        const char *pb = !strcmp(cases[i][0], "optimize") ? problems[0]
+                         : !strcmp(cases[i][0], "study")  ? problems[1]
+                                                          : problems[2];
+        cli_result r = cli_run(cases[i][0], pb, "-o", dir, cases[i][1], NULL);
+        assert_int_equal(r.status, 2);
+        assert_contains(r.err, cases[i][2]);
+        cli_free(&r);
+    }
     assert_int_not_equal(access(dir, F_OK), 0);
 }
 
@@ -370,6 +408,7 @@ int main(void)
         cmocka_unit_test(far_or_valid_keys_are_not_taken_for_typos),
         cmocka_unit_test(budget_takes_scientific_forms_and_states_limits),
         cmocka_unit_test(threads_refusal_states_both_limits),
+        cmocka_unit_test(option_value_errors_name_the_option_once),
         cmocka_unit_test(grid_says_when_it_runs_fewer_designs),
         cmocka_unit_test(dash_is_refused_where_it_is_no_stream),
         cmocka_unit_test(fingerprint_is_what_the_file_means),

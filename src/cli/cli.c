@@ -401,11 +401,14 @@ static const char usage_study[] =
 const char *ko_args_next(ko_args *a, const char *with_value)
 {
     a->value = NULL;
+    a->arg = NULL;
     a->opt = NULL;
     a->name[0] = '\0';
+    a->opt_text[0] = '\0';
     if (a->i >= a->argc)
         return NULL;
     const char *s = a->argv[a->i++];
+    a->arg = s;
     a->opt = s;
     if (a->only_positional || s[0] != '-' || s[1] == '\0') {
         a->value = s;
@@ -423,6 +426,11 @@ const char *ko_args_next(ko_args *a, const char *with_value)
         len = sizeof a->name - 1;
     memcpy(a->name, name, len);
     a->name[len] = '\0';
+    /* opt: the dashes and the name as written, without "=value" (else a
+     * message "%s %s" of opt and value said "--threads=5000 5000") */
+    snprintf(a->opt_text, sizeof a->opt_text, "%.*s%s",
+             (int)(name - s), s, a->name);
+    a->opt = a->opt_text;
     int takes = 0;
     for (const char *w = with_value; w && *w;) {
         size_t wl = strcspn(w, "|");
@@ -441,6 +449,22 @@ int ko_cli_usage_error(FILE *err, const char *cmd, const char *fmt, ...)
 {
     va_list ap;
     fprintf(err, "kneeopt: error: ");
+    va_start(ap, fmt);
+    vfprintf(err, fmt, ap);
+    va_end(ap);
+    fprintf(err, "\nTry 'kneeopt %s%s--help' for more information.\n",
+            cmd ? cmd : "", cmd ? " " : "");
+    return KO_EXIT_USAGE;
+}
+
+int ko_cli_value_error(FILE *err, const char *cmd, const char *opt,
+                       const char *value, const char *fmt, ...)
+{
+    va_list ap;
+    if (!value)
+        fprintf(err, "kneeopt: error: %s (no value): ", opt);
+    else
+        fprintf(err, "kneeopt: error: %s %s: ", opt, *value ? value : "''");
     va_start(ap, fmt);
     vfprintf(err, fmt, ap);
     va_end(ap);
@@ -600,10 +624,9 @@ int ko_cli_threads_value(FILE *err, const char *cmd, const char *opt,
     char *end;
     long t = value ? strtol(value, &end, 10) : 0;
     if (!value || !*value || *end || t < 1 || t > 4096)
-        return ko_cli_usage_error(err, cmd,
-                                  "%s %s: expected a whole number of "
-                                  "threads from 1 to 4096",
-                                  opt, value ? value : "");
+        return ko_cli_value_error(err, cmd, opt, value,
+                                  "expected a whole number of threads "
+                                  "from 1 to 4096");
     *threads = (int)t;
     return KO_EXIT_OK;
 }

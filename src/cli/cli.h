@@ -28,9 +28,14 @@ typedef struct ko_args {
     char *const *argv;
     int i;             /* next argument */
     const char *value; /* value of the last option that takes one */
-    const char *opt;   /* the option as written, for messages */
+    const char *opt;   /* the option as written without any "=value"
+                          ("--threads", "-j"): a message naming it and
+                          its value ("%s %s", opt, value) names it once */
     int only_positional;
-    char name[64]; /* the option's name, returned by ko_args_next */
+    char name[64];     /* the option's name, returned by ko_args_next */
+    const char *arg;   /* the argument as written, "--name=value" whole
+                          ("unknown option '--quiet=1'") */
+    char opt_text[68]; /* what opt points to for an option */
 } ko_args;
 
 /* Returns the next option's name without dashes ("set", "o", "help"), ""
@@ -41,6 +46,12 @@ const char *ko_args_next(ko_args *a, const char *with_value);
 
 /* "kneeopt: error: ..." on err; returns KO_EXIT_USAGE. */
 int ko_cli_usage_error(FILE *err, const char *cmd, const char *fmt, ...);
+/* The usage error for a bad value of option opt (ko_args.opt, without
+ * "=value"): "kneeopt: error: OPT VALUE: ...", VALUE shown as '' when
+ * empty ("--threads=") and the prefix "OPT (no value): ..." when value is
+ * NULL, so that the option is named once however it was written. */
+int ko_cli_value_error(FILE *err, const char *cmd, const char *opt,
+                       const char *value, const char *fmt, ...);
 
 /* Whether progress should be shown: --progress forces it, --quiet stops
  * it, otherwise only when the stream is a terminal. */

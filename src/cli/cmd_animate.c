@@ -14,7 +14,7 @@
 
 int ko_cmd_animate(int argc, char *const *argv, FILE *out, FILE *err)
 {
-    ko_args a = {argc, argv, 1, NULL, NULL, 0, ""};
+    ko_args a = {.argc = argc, .argv = argv, .i = 1};
     ko_cli_common c = {.cmd = "animate"};
     const char *o;
 
@@ -25,7 +25,7 @@ int ko_cmd_animate(int argc, char *const *argv, FILE *out, FILE *err)
         if (h > 0)
             continue;
         return ko_cli_usage_error(err, "animate", "unknown option '%s'",
-                                  a.opt);
+                                  a.arg);
     }
     int rc = ko_cli_common_check(&c, 1, "HTML file", err);
     if (rc != KO_EXIT_OK)

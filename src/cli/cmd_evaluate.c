@@ -91,7 +91,7 @@ static void write_json(FILE *fp, const ko_problem *p, const double *v,
 
 int ko_cmd_evaluate(int argc, char *const *argv, FILE *out, FILE *err)
 {
-    ko_args a = {argc, argv, 1, NULL, NULL, 0, ""};
+    ko_args a = {.argc = argc, .argv = argv, .i = 1};
     ko_cli_common c = {.cmd = "evaluate"};
     const char *curves = NULL, *plot = NULL;
     int json = 0;
@@ -127,7 +127,7 @@ int ko_cmd_evaluate(int argc, char *const *argv, FILE *out, FILE *err)
             json = 1;
         } else {
             return ko_cli_usage_error(err, "evaluate", "unknown option '%s'",
-                                      a.opt);
+                                      a.arg);
         }
     }
     int rc = ko_cli_common_check(&c, 0, NULL, err);

@@ -124,7 +124,7 @@ int ko_cmd_optimize(int argc, char *const *argv, FILE *out, FILE *err)
 static int optimize(int argc, char *const *argv, FILE *out, FILE *err,
                     char *hint_drop)
 {
-    ko_args a = {argc, argv, 1, NULL, NULL, 0, ""};
+    ko_args a = {.argc = argc, .argv = argv, .i = 1};
     ko_cli_common c = {.cmd = "optimize"};
     ko_search_opts so = {0};
     int force_progress = 0;
@@ -154,21 +154,20 @@ static int optimize(int argc, char *const *argv, FILE *out, FILE *err,
         char *end;
         if (!strcmp(o, "a") || !strcmp(o, "algorithm")) {
             if (!a.value || ko_search_algorithm_check(a.value) != KO_OK)
-                return ko_cli_usage_error(
-                    err, "optimize",
-                    "%s %s: unknown algorithm; expected one of: %s", a.opt,
-                    a.value ? a.value : "", ko_search_algorithms());
+                return ko_cli_value_error(
+                    err, "optimize", a.opt, a.value,
+                    "unknown algorithm; expected one of: %s",
+                    ko_search_algorithms());
             so.algorithm = a.value;
         } else if (!strcmp(o, "n") || !strcmp(o, "budget")) {
             unsigned long long b = 0;
             if (!parse_designs(a.value, &b))
-                return ko_cli_usage_error(
-                    err, "optimize",
-                    "%s %s: expected a whole number of designs >= 1, such "
-                    "as 100000, 1e6 or 2.5e5 (a sampler's limits: lhs at "
-                    "most %u, sobol at most %u, grid at least 2^variables)",
-                    a.opt, a.value ? a.value : "", KO_SAMPLER_LHS_MAX_POINTS,
-                    KO_SAMPLER_SOBOL_MAX_POINTS);
+                return ko_cli_value_error(
+                    err, "optimize", a.opt, a.value,
+                    "expected a whole number of designs >= 1, such as "
+                    "100000, 1e6 or 2.5e5 (a sampler's limits: lhs at most "
+                    "%u, sobol at most %u, grid at least 2^variables)",
+                    KO_SAMPLER_LHS_MAX_POINTS, KO_SAMPLER_SOBOL_MAX_POINTS);
             so.budget = b;
             budget_given = 1;
         } else if (!strcmp(o, "j") || !strcmp(o, "threads")) {
@@ -213,7 +212,7 @@ static int optimize(int argc, char *const *argv, FILE *out, FILE *err,
             force_progress = 1;
         } else {
             return ko_cli_usage_error(err, "optimize", "unknown option '%s'",
-                                      a.opt);
+                                      a.arg);
         }
     }
     int st = ko_cli_common_check(&c, 1, "output directory", err);

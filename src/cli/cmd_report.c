@@ -76,7 +76,7 @@ static void show_progress(void *ctx, int pass, long long done,
 
 int ko_cmd_report(int argc, char *const *argv, FILE *out, FILE *err)
 {
-    ko_args a = {argc, argv, 1, NULL, NULL, 0, ""};
+    ko_args a = {.argc = argc, .argv = argv, .i = 1};
     ko_cli_common c = {.cmd = "report"};
     const char *o, *problem = NULL;
 
@@ -88,7 +88,7 @@ int ko_cmd_report(int argc, char *const *argv, FILE *out, FILE *err)
             continue;
         if (strcmp(o, "problem") != 0)
             return ko_cli_usage_error(err, "report", "unknown option '%s'",
-                                      a.opt);
+                                      a.arg);
         if (!a.value || !*a.value)
             return ko_cli_usage_error(err, "report", "--problem needs a file");
         problem = a.value;

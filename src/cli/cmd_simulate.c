@@ -165,7 +165,7 @@ static int write_trial_svg(const char *path, const ko_problem *p,
 
 int ko_cmd_simulate(int argc, char *const *argv, FILE *out, FILE *err)
 {
-    ko_args a = {argc, argv, 1, NULL, NULL, 0, ""};
+    ko_args a = {.argc = argc, .argv = argv, .i = 1};
     ko_cli_common c = {.cmd = "simulate"};
     int threads = 0, plot = 1;
     const char *o;
@@ -185,7 +185,7 @@ int ko_cmd_simulate(int argc, char *const *argv, FILE *out, FILE *err)
             plot = 0;
         } else {
             return ko_cli_usage_error(err, "simulate", "unknown option '%s'",
-                                      a.opt);
+                                      a.arg);
         }
     }
     int rc = ko_cli_common_check(&c, 1, "output directory", err);

@@ -39,7 +39,7 @@ static void on_progress(void *ctx, size_t done, size_t total)
 
 int ko_cmd_study(int argc, char *const *argv, FILE *out, FILE *err)
 {
-    ko_args a = {argc, argv, 1, NULL, NULL, 0, ""};
+    ko_args a = {.argc = argc, .argv = argv, .i = 1};
     ko_cli_common c = {.cmd = "study"};
     int force_progress = 0, plot = 1, threads = 0;
     const char *o;
@@ -61,7 +61,7 @@ int ko_cmd_study(int argc, char *const *argv, FILE *out, FILE *err)
             force_progress = 1;
         } else {
             return ko_cli_usage_error(err, "study", "unknown option '%s'",
-                                      a.opt);
+                                      a.arg);
         }
     }
     int rc = ko_cli_common_check(&c, 1, "output directory", err);

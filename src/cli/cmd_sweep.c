@@ -15,7 +15,7 @@
 
 int ko_cmd_sweep(int argc, char *const *argv, FILE *out, FILE *err)
 {
-    ko_args a = {argc, argv, 1, NULL, NULL, 0, ""};
+    ko_args a = {.argc = argc, .argv = argv, .i = 1};
     ko_cli_common c = {.cmd = "sweep"};
     const char *o, *plot = NULL;
     int exact = 0;
@@ -32,7 +32,7 @@ int ko_cmd_sweep(int argc, char *const *argv, FILE *out, FILE *err)
         }
         if (strcmp(o, "plot") != 0)
             return ko_cli_usage_error(err, "sweep", "unknown option '%s'",
-                                      a.opt);
+                                      a.arg);
         if (!a.value || !*a.value)
             return ko_cli_usage_error(err, "sweep", "--plot needs a file");
         if (!strcmp(a.value, "-"))
