@@ -621,6 +621,52 @@ static void afile_open_below_regular_file_names_path(void **state)
     assert_non_null(strstr(err, strerror(ENOTDIR)));
 }
 
+/* An output path that is a symbolic link to a file, or a dangling one, is
+ * refused and both the link and its target are left as they were: the
+ * rename onto the name used to replace the link by a regular file and
+ * leave the target unwritten.  A link to a device is written through, in
+ * place, as the device itself is. */
+static void afile_refuses_a_symbolic_link_and_leaves_it(void **state)
+{
+    scratch *s = *state;
+    ko_afile *f = (ko_afile *)&f;
+    char err[1024] = "", target[512], link[512], dangling[512], dev[512];
+    struct stat st;
+
+    snprintf(target, sizeof target, "%s", in_dir(s, "target.csv"));
+    snprintf(link, sizeof link, "%s", in_dir(s, "link.csv"));
+    snprintf(dangling, sizeof dangling, "%s", in_dir(s, "dangling.csv"));
+    snprintf(dev, sizeof dev, "%s", in_dir(s, "null"));
+    write_file(target, "kept\n");
+    assert_int_equal(symlink("target.csv", link), 0);
+    assert_int_equal(symlink("nowhere.csv", dangling), 0);
+    assert_int_equal(symlink("/dev/null", dev), 0);
+
+    assert_int_equal(ko_afile_open(link, &f, err, sizeof err), KO_ERR_IO);
+    assert_null(f);
+    assert_non_null(strstr(err, link));
+    assert_non_null(strstr(err, "symbolic link"));
+    assert_int_equal(lstat(link, &st), 0);
+    assert_true(S_ISLNK(st.st_mode));
+    char *text = slurp(target, NULL);
+    assert_string_equal(text, "kept\n");
+    free(text);
+
+    f = (ko_afile *)&f;
+    assert_int_equal(ko_afile_open(dangling, &f, err, sizeof err), KO_ERR_IO);
+    assert_null(f);
+    assert_int_equal(lstat(dangling, &st), 0);
+    assert_true(S_ISLNK(st.st_mode));
+    assert_false(exists(in_dir(s, "nowhere.csv")));
+    assert_int_equal(count_temps(s->dir), 0);
+
+    assert_int_equal(ko_afile_open(dev, &f, err, sizeof err), KO_OK);
+    fputs("discarded\n", ko_afile_stream(f));
+    assert_int_equal(ko_afile_commit(f, err, sizeof err), KO_OK);
+    assert_int_equal(lstat(dev, &st), 0);
+    assert_true(S_ISLNK(st.st_mode));
+}
+
 static void afile_rejects_bad_arguments(void **state)
 {
     ko_afile *f = NULL;
@@ -1261,6 +1307,7 @@ int main(void)
         T(afile_abort_leaves_no_file_and_no_temp),
         T(afile_open_in_missing_directory_names_path),
         T(afile_open_below_regular_file_names_path),
+        T(afile_refuses_a_symbolic_link_and_leaves_it),
         cmocka_unit_test(afile_rejects_bad_arguments),
         T(afile_commit_reports_failed_writes_and_removes_temp),
         T(afile_commit_refuses_stream_with_error_flag),

@@ -135,6 +135,23 @@ int ko_afile_open(const char *path, ko_afile **out, char *err, size_t errlen)
             *out = f;
             return KO_OK;
         }
+        /* A symbolic link to a file (or to nothing yet): the rename below
+         * would replace the link by a regular file and leave its target
+         * unwritten (run as root, `-o /dev/stdout > file` replaced
+         * /dev/stdout's link).  Writing the target instead would follow
+         * links out of the run directories whose writers promise to stay
+         * inside them, and through /proc/self/fd rename over a shell's
+         * redirected file; so refuse, naming the way out. */
+        if (lstat(path, &sb) == 0 && S_ISLNK(sb.st_mode)) {
+            set_err(err, errlen,
+                    "cannot write '%s': it is a symbolic link (outputs are "
+                    "written to a temporary renamed onto the name, which would "
+                    "replace the link and leave its target unwritten); give "
+                    "the target's own path, or '-' for standard output",
+                    path);
+            afile_free(f);
+            return KO_ERR_IO;
+        }
     }
     f->path = dup_str(path);
     f->tmp = malloc(len + sizeof suffix);
