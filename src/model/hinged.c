@@ -17,6 +17,7 @@
 #include "kneeopt/hinged.h"
 #include "kneeopt/spline.h"
 #include "kneeopt/status.h"
+#include "geom/nearest.h"
 #include "geom/spline_impl.h"
 #include "geom/vec2.h"
 #include "model/registry.h"
@@ -31,19 +32,16 @@
 #define DEG (3.14159265358979323846 / 180.0)
 
 enum { PEN_PER_F = 8, PEN_PER_P = 4 }; /* samples per control interval */
-enum { PEN_BLOCK = 8 }; /* femoral samples a bounding box (femoral_nearest) */
 
 typedef struct hinged {
     ko_hinged_params p;
     ko_spline *pat; /* patellar surface, patellar frame */
     ko_spline *fem; /* femoral surface, femoral frame */
     /* for the overlap check: both surfaces sampled once */
-    int nfs, nps, nfb;
+    int nfs, nps;
     double *fs; /* femoral samples (x, y), femoral frame */
     double *fn; /* their unit normals, towards the patella */
-    double *fb; /* for each block of PEN_BLOCK femoral samples, its bounding
-                   box (xmin, ymin, xmax, ymax), then that of it and the
-                   next block together */
+    double *fb; /* their bounding boxes (ko_nearest_boxes) */
     double *ps; /* patellar samples (x, y), patellar frame */
 } hinged;
 
@@ -229,8 +227,7 @@ static int create(const void *params, void **self, char *err, size_t errlen)
     h->nps = (int)(p->n_patella - 1) * PEN_PER_P + 1;
     h->fs = malloc((size_t)h->nfs * 2 * sizeof *h->fs);
     h->fn = malloc((size_t)h->nfs * 2 * sizeof *h->fn);
-    h->nfb = (h->nfs + PEN_BLOCK - 1) / PEN_BLOCK;
-    h->fb = malloc((size_t)h->nfb * 8 * sizeof *h->fb);
+    h->fb = malloc(ko_nearest_boxes_len(h->nfs) * sizeof *h->fb);
     h->ps = malloc((size_t)h->nps * 2 * sizeof *h->ps);
     if (!h->fs || !h->fn || !h->fb || !h->ps) {
         st = KO_ERR_NOMEM;
@@ -244,32 +241,7 @@ static int create(const void *params, void **self, char *err, size_t errlen)
         h->fn[2 * k] = g > 0.0 ? -F1[1] / g : 0.0;
         h->fn[2 * k + 1] = g > 0.0 ? F1[0] / g : 0.0;
     }
-    for (int b = 0; b < h->nfb; b++) {
-        /* a NaN coordinate is left out: its sample's distance is NaN,
-         * never the nearest */
-        double x0 = HUGE_VAL, y0 = HUGE_VAL, x1 = -HUGE_VAL, y1 = -HUGE_VAL;
-        const int k1 = (b + 1) * PEN_BLOCK < h->nfs ? (b + 1) * PEN_BLOCK : h->nfs;
-        for (int k = b * PEN_BLOCK; k < k1; k++) {
-            const double x = h->fs[2 * k], y = h->fs[2 * k + 1];
-            x0 = x < x0 ? x : x0;
-            y0 = y < y0 ? y : y0;
-            x1 = x > x1 ? x : x1;
-            y1 = y > y1 ? y : y1;
-        }
-        double *box = h->fb + 8 * b;
-        box[0] = x0;
-        box[1] = y0;
-        box[2] = x1;
-        box[3] = y1;
-    }
-    for (int b = 0; b < h->nfb; b++) {
-        double *box = h->fb + 8 * b;
-        const double *next = b + 1 < h->nfb ? box + 8 : box;
-        for (int c = 0; c < 2; c++) {
-            box[4 + c] = next[c] < box[c] ? next[c] : box[c];
-            box[6 + c] = next[2 + c] > box[2 + c] ? next[2 + c] : box[2 + c];
-        }
-    }
+    ko_nearest_boxes(h->fs, h->nfs, h->fb);
     for (int k = 0; k < h->nps; k++)
         ko_spline_eval_inline(h->pat, (double)k / PEN_PER_P, h->ps + 2 * k,
                               NULL, NULL);
@@ -545,137 +517,12 @@ static int outputs(const void *self, const ko_frame_ctx *ctx, const double *x,
  * parameter within a sample interval of it.  Returns 0, or 1 when the
  * closest point is an end of the surface (no verdict beyond an end). */
 
-/* The squared distance of q from femoral sample k, as the nearest-sample
- * search compares it. */
-static double sample_d2(const hinged *h, const double *q, int k)
-{
-    const double dx = h->fs[2 * k] - q[0], dy = h->fs[2 * k + 1] - q[1];
-    return dx * dx + dy * dy;
-}
-
-/* A lower bound on sample_d2 of every sample in the bounding box `box`
- * (xmin, ymin, xmax, ymax) whose sample_d2 is not NaN: the squared distance
- * of q from the box, computed so that it is no more than sample_d2 also in
- * floating point.  Where q is left of the box, xmin - q0 <= x - q0 for
- * every sample x in it, and rounding, squaring and adding are monotone, so
- * each rounded term is at most the sample's; where q is inside the box's x
- * range the term is 0.  (The same for y.) */
-static double box_bound(const double *box, const double *q)
-{
-    const double tx = box[0] - q[0], ux = q[0] - box[2];
-    const double ty = box[1] - q[1], uy = q[1] - box[3];
-    double dx = tx > ux ? tx : ux, dy = ty > uy ? ty : uy;
-    dx = dx > 0.0 ? dx : 0.0;
-    dy = dy > 0.0 ? dy : 0.0;
-    return dx * dx + dy * dy;
-}
-
-/* The first and last sample of block b within lo..hi. */
-static void block_range(int b, int lo, int hi, int *k0, int *k1)
-{
-    *k0 = b * PEN_BLOCK > lo ? b * PEN_BLOCK : lo;
-    *k1 = b * PEN_BLOCK + PEN_BLOCK - 1 < hi ? b * PEN_BLOCK + PEN_BLOCK - 1 : hi;
-}
-
-/* The femoral sample of lo..hi nearest q, searched from the block of
- * sample `start` (lo <= start <= hi); *d2min becomes its squared distance.
- * The result is a scan's in index order that keeps the first strict
- * minimum: the nearest sample, the first of equally near ones, and lo with
- * *d2min = HUGE_VAL when no distance is below HUGE_VAL (a NaN q, or every
- * distance overflowing).  A block whose bound (box_bound) exceeds the
- * nearest distance found so far holds no sample as near, and is skipped;
- * so are two neighbouring blocks whose joint bound does: most of them, as
- * the start (the nearest sample of the last patellar point) is near the
- * nearest, and a window of femoral_nearest reaches at most two blocks on
- * either side of the start's.  The start's block is scanned first, in
- * index order; then the blocks before it, each from its last sample down,
- * where a sample as near as the nearest so far has a lower index and takes
- * its place; then the blocks after it, in index order, where it does not.
- * When the start's block has no distance below HUGE_VAL, the whole range is
- * scanned in index order (no bound is then below the distance so far). */
-static int nearest_sample(const hinged *h, const double *q, int lo, int hi,
-                          int start, double *d2min)
-{
-    /* unsigned: the indices are not negative, and the divisions are shifts */
-    const int sb = (int)((unsigned)start / PEN_BLOCK);
-    const int blo = (int)((unsigned)lo / PEN_BLOCK), bhi = (int)((unsigned)hi / PEN_BLOCK);
-    int best = lo, k0, k1;
-    double bd = HUGE_VAL;
-    block_range(sb, lo, hi, &k0, &k1);
-    for (int k = k0; k <= k1; k++) {
-        const double d2 = sample_d2(h, q, k);
-        if (d2 < bd) {
-            bd = d2;
-            best = k;
-        }
-    }
-    if (!(bd < HUGE_VAL)) {
-        for (int k = lo; k <= hi; k++) {
-            const double d2 = sample_d2(h, q, k);
-            if (d2 < bd) {
-                bd = d2;
-                best = k;
-            }
-        }
-        *d2min = bd;
-        return best;
-    }
-    for (int b = sb - 1; b >= blo; b--) {
-        if (b > blo && box_bound(h->fb + 8 * (b - 1) + 4, q) > bd) {
-            b--; /* blocks b - 1 and b */
-            continue;
-        }
-        if (box_bound(h->fb + 8 * b, q) > bd)
-            continue;
-        block_range(b, lo, hi, &k0, &k1);
-        for (int k = k1; k >= k0; k--) {
-            const double d2 = sample_d2(h, q, k);
-            if (d2 <= bd) {
-                bd = d2;
-                best = k;
-            }
-        }
-    }
-    for (int b = sb + 1; b <= bhi; b++) {
-        if (b < bhi && box_bound(h->fb + 8 * b + 4, q) > bd) {
-            b++; /* blocks b and b + 1 */
-            continue;
-        }
-        if (box_bound(h->fb + 8 * b, q) > bd)
-            continue;
-        block_range(b, lo, hi, &k0, &k1);
-        for (int k = k0; k <= k1; k++) {
-            const double d2 = sample_d2(h, q, k);
-            if (d2 < bd) {
-                bd = d2;
-                best = k;
-            }
-        }
-    }
-    *d2min = bd;
-    return best;
-}
-
-/* nearest_sample over the whole surface, from the block nearest by its
- * bound. */
-static int nearest_sample_all(const hinged *h, const double *q, double *d2min)
-{
-    int bb = 0;
-    double lb = HUGE_VAL;
-    for (int b = 0; b < h->nfb; b++) {
-        const double l = box_bound(h->fb + 8 * b, q);
-        if (l < lb) {
-            lb = l;
-            bb = b;
-        }
-    }
-    return nearest_sample(h, q, 0, h->nfs - 1, bb * PEN_BLOCK, d2min);
-}
-
 /* The femoral sample nearest q, searched in a window of two control
  * intervals around *hint (the last one: neighbouring patellar points have
  * neighbouring nearest points), the whole surface when the nearest falls
- * on the window's edge or there is no hint; *hint becomes it. */
+ * on the window's edge or there is no hint; *hint becomes it.  Each search
+ * gives a scan's in index order (ko_nearest_sample), from the hint or the
+ * window's nearest. */
 static int femoral_nearest(const hinged *h, const double *q, int *hint,
                            double *d2min)
 {
@@ -684,11 +531,12 @@ static int femoral_nearest(const hinged *h, const double *q, int *hint,
     if (*hint >= 0) {
         int lo = *hint > WIN ? *hint - WIN : 0;
         int hi = *hint + WIN < h->nfs - 1 ? *hint + WIN : h->nfs - 1;
-        best = nearest_sample(h, q, lo, hi, *hint, d2min);
+        best = ko_nearest_sample(h->fs, h->fb, q, lo, hi, *hint, d2min);
         if ((best == lo && lo > 0) || (best == hi && hi < h->nfs - 1))
-            best = nearest_sample(h, q, 0, h->nfs - 1, best, d2min);
+            best = ko_nearest_sample(h->fs, h->fb, q, 0, h->nfs - 1, best,
+                                     d2min);
     } else {
-        best = nearest_sample_all(h, q, d2min);
+        best = ko_nearest_sample_all(h->fs, h->fb, h->nfs, q, d2min);
     }
     *hint = best;
     return best;
