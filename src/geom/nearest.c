@@ -24,16 +24,21 @@ void ko_nearest_boxes(const double *s, int n, double *boxes)
 {
     const int nb = (n + KO_NEAREST_BLOCK - 1) / KO_NEAREST_BLOCK;
     for (int b = 0; b < nb; b++) {
-        double *box = boxes + 8 * b;
-        box[0] = box[1] = HUGE_VAL;
-        box[2] = box[3] = -HUGE_VAL;
+        /* in locals: stores to the boxes could alias the samples */
+        double x0 = HUGE_VAL, y0 = HUGE_VAL, x1 = -HUGE_VAL, y1 = -HUGE_VAL;
         const int k1 = (b + 1) * KO_NEAREST_BLOCK < n ? (b + 1) * KO_NEAREST_BLOCK : n;
-        for (int k = b * KO_NEAREST_BLOCK; k < k1; k++)
-            for (int c = 0; c < 2; c++) {
-                const double v = s[2 * k + c];
-                box[c] = v < box[c] ? v : box[c];
-                box[2 + c] = v > box[2 + c] ? v : box[2 + c];
-            }
+        for (int k = b * KO_NEAREST_BLOCK; k < k1; k++) {
+            const double x = s[2 * k], y = s[2 * k + 1];
+            x0 = x < x0 ? x : x0;
+            y0 = y < y0 ? y : y0;
+            x1 = x > x1 ? x : x1;
+            y1 = y > y1 ? y : y1;
+        }
+        double *box = boxes + 8 * b;
+        box[0] = x0;
+        box[1] = y0;
+        box[2] = x1;
+        box[3] = y1;
     }
     for (int b = 0; b < nb; b++) {
         double *box = boxes + 8 * b;
