@@ -1,6 +1,6 @@
 /*
  * test_nearest.c - the nearest-sample search of the hinged model's overlap
- * check (ko_nearest_sample, ko_nearest_sample_all in src/geom/nearest.c)
+ * check (ko_nearest_sample, ko_nearest_sample_all in src/geom/nearest.h)
  * against the scan in index order it stands in for, bit for bit: the
  * index and the squared distance, for every window lo..hi and start.
  *
@@ -86,7 +86,8 @@ static void check_point(const double *s, const double *boxes, int n,
             const int stride = hi - lo > 40 ? 7 : 1;
             for (int start = lo; start <= hi; start += stride) {
                 double gd;
-                const int got = ko_nearest_sample(s, boxes, q, lo, hi, start, &gd);
+                const int got =
+                    ko_nearest_sample(s, boxes, q, lo, hi, start, &gd);
                 compare(got, gd, want, wd, q, lo, hi, start);
                 t->calls++;
             }
