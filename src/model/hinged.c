@@ -682,7 +682,7 @@ static int tangent_bound(const hinged *h, int j, double *turn, double *sag)
  * margin for rounding),
  * so a sample whose bound is below the deepest depth known is never the
  * deepest.  The result is the one refining every sample gives, bit for
- * bit (tests/test_hinged.c keeps that algorithm and compares). */
+ * bit (tests/test_overlap.c keeps that algorithm and compares). */
 enum { PEN_MAXP = (KO_MAX_SPLINE_POINTS - 1) * PEN_PER_P + 1 };
 
 static double penetration(const void *self, const ko_frame_ctx *ctx,
