@@ -79,7 +79,12 @@ static inline double ko_nearest_d2_(const double *s, const double *q, int k)
  * floating point.  Where q is left of the box, xmin - q0 <= x - q0 for
  * every sample x in it, and rounding, squaring and adding are monotone, so
  * each rounded term is at most the sample's; where q is inside the box's x
- * range the term is 0.  (The same for y.) */
+ * range the term is 0.  (The same for y.)  This needs both sums rounded
+ * term by term, as -ffp-contract=off compiles them (every target that
+ * includes this header has it, CMakeLists.txt): a fused multiply-add,
+ * placed differently in the two functions, can put a box's bound 1 ulp
+ * above a sample's (seen with -ffp-contract=fast -mfma, where
+ * tests/test_nearest.c then fails). */
 static inline double ko_nearest_box_bound_(const double *box,
                                            const double *q)
 {

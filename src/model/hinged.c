@@ -510,13 +510,6 @@ static int outputs(const void *self, const ko_frame_ctx *ctx, const double *x,
     return 0;
 }
 
-/* Signed distance of q (femoral frame) from the femoral surface, positive
- * on the patella's side (the femur's left normal), at its closest point:
- * the nearest sample first (a global search: a local projection is
- * misled by the surface's concave stretches), then Newton on the spline
- * parameter within a sample interval of it.  Returns 0, or 1 when the
- * closest point is an end of the surface (no verdict beyond an end). */
-
 /* The femoral sample nearest q, searched in a window of two control
  * intervals around *hint (the last one: neighbouring patellar points have
  * neighbouring nearest points), the whole surface when the nearest falls
@@ -584,6 +577,12 @@ static int femoral_refine(const hinged *h, const double *q, int best,
     return 0;
 }
 
+/* Signed distance of q (femoral frame) from the femoral surface, positive
+ * on the patella's side (the femur's left normal), at its closest point:
+ * the nearest sample first (a global search: a local projection is
+ * misled by the surface's concave stretches), then Newton on the spline
+ * parameter within a sample interval of it.  Returns 0, or 1 when the
+ * closest point is an end of the surface (no verdict beyond an end). */
 static int femoral_distance(const hinged *h, const double *q, int *hint,
                             double *d)
 {
