@@ -402,6 +402,97 @@ static void solver_options_fill_defaults_and_reject_bad_values(void **state)
     assert_int_equal(ko_solver_opts_resolve(&bad, &o), KO_ERR_ARG);
 }
 
+/* A system whose Jacobian lies: the true one of f is near the identity,
+ * the one reported has a spurious 3 above the diagonal, so the Newton
+ * direction climbs the merit function (every halving fails) while
+ * strongly damped LM steps, near the steepest descent of the reported
+ * J^T f, still descend.  Newton falls back to LM and tries several
+ * dampings on one Jacobian; LM rejects steps and retries with more
+ * damping on the same one. */
+static int f_lying_jacobian(double th, const double *x, double *f, double *J)
+{
+    (void)th;
+    f[0] = x[0] + 0.1 * x[1] * x[1];
+    f[1] = x[1] - 0.2 * x[0] * x[1];
+    if (J) {
+        J[0] = 1.0;
+        J[1] = 3.0 + 0.2 * x[1];
+        J[2] = -0.2 * x[1];
+        J[3] = 1.0 - 0.2 * x[0];
+    }
+    return 0;
+}
+
+/* A solve's iterate, counts and residual, against those recorded from
+ * the solver before the normal equations were shared between dampings
+ * (bit for bit: the arithmetic is +, -, *, / and sqrt, exact in IEEE
+ * 754, and the build fuses no multiply-add). */
+typedef struct recorded {
+    double x[2], residual;
+    int iterations, nfev, converged, reason;
+} recorded;
+
+static void assert_recorded(const double *x, const ko_solve_info *info,
+                            const recorded *r)
+{
+    assert_int_equal(info->iterations, r->iterations);
+    assert_int_equal(info->nfev, r->nfev);
+    assert_int_equal(info->converged, r->converged);
+    assert_int_equal(info->reason, r->reason);
+    assert_memory_equal(x, r->x, sizeof r->x);
+    assert_memory_equal(&info->residual, &r->residual, sizeof r->residual);
+}
+
+/* The LM step's normal equations (J^T J, J^T f, the damping's diagonal)
+ * are formed once for each Jacobian and reused by every damping tried on
+ * it: in Newton's fallback (here each of 40 iterations fails its
+ * halvings and tries several dampings) and after LM's rejected steps
+ * (the second solve has them).  The solves must be the
+ * ones that formed them anew for each damping. */
+static void lm_dampings_reuse_the_normal_equations_bit_for_bit(void **state)
+{
+    (void)state;
+    toy t = {.n = 2, .f = f_lying_jacobian};
+    ko_model_class c = toy_class(2);
+    ko_model m = {&c, &t};
+    double w[2] = {1, 1}, lb[2] = {-1e9, -1e9}, ub[2] = {1e9, 1e9};
+    ko_solver_opts o;
+    ko_solver_opts_resolve(NULL, &o);
+    ko_solve_info info;
+    double x[2] = {1.0, 1.0};
+    assert_int_equal(ko_newton_solve(&m, 0, 1, w, lb, ub, x, &o, &info), KO_OK);
+    const recorded newton = {{0x1.84fe4b65caae6p-9, 0x1.f77f4c5f797f9p-8},
+                             0x1.f732caaa3d669p-8,
+                             40,
+                             1481,
+                             0,
+                             KO_REASON_MAX_ITER};
+    assert_recorded(x, &info, &newton);
+
+    o.assembly_iter = 200;
+    double y[2] = {1.0, 1.0};
+    assert_int_equal(ko_lm_solve(&m, 0, 1, w, lb, ub, y, &o, &info), KO_OK);
+    const recorded lm = {{0x1.99eec481a2146p-31, 0x1.c8f0968790bc2p-31},
+                         0x1.c8f096866c0e5p-31,
+                         124,
+                         125,
+                         1,
+                         KO_REASON_OK};
+    assert_recorded(y, &info, &lm);
+
+    toy r = {.n = 2, .f = f_rosenbrock};
+    ko_model mr = {&c, &r};
+    double z[2] = {-1.2, 1.0};
+    assert_int_equal(ko_lm_solve(&mr, 0, 1, w, lb, ub, z, &o, &info), KO_OK);
+    const recorded rosen = {{0x1.fffffff95de33p-1, 0x1.fffffff2b7705p-1},
+                            0x1.a88734p-31,
+                            32,
+                            33,
+                            1,
+                            KO_REASON_OK};
+    assert_recorded(z, &info, &rosen);
+}
+
 /* ---------------------------------------------------------------- sweeps */
 
 /* x = cbrt(theta + 1) - 1: a smooth path; the predictor should make every
@@ -576,6 +667,7 @@ int main(void)
             solvers_report_a_root_outside_the_box_with_its_bound_reason),
         cmocka_unit_test(solvers_fail_cleanly_without_a_root),
         cmocka_unit_test(solver_options_fill_defaults_and_reject_bad_values),
+        cmocka_unit_test(lm_dampings_reuse_the_normal_equations_bit_for_bit),
         cmocka_unit_test(sweep_follows_a_smooth_path_with_few_iterations),
         cmocka_unit_test(
             sweep_predicts_a_quartic_path_from_its_last_five_states),

@@ -125,17 +125,29 @@ KO_INLINE int eval(const int n, const ko_model *m, const ko_frame_ctx *ctx,
     return 0;
 }
 
-/* Solves (J^T J + mu D) dx = -J^T f, D = diag(J^T J) floored, by
- * Cholesky.  Returns 0, or 1 if the matrix is not positive definite. */
-KO_INLINE int lm_step(int n, const double *J, const double *f, double mu,
-                      double *dx)
+/* The normal equations of an LM step at one (J, f): the lower triangle
+ * of J^T J, the gradient g = -J^T f and the damping's diagonal D =
+ * diag(J^T J) floored at 1e-12 of its largest entry (a column that
+ * vanishes still gets damped).  They do not depend on the damping mu,
+ * so they are formed once for each Jacobian and reused by every mu tried
+ * on it (Newton's fallback tries up to 12, LM retries after each
+ * rejected step): lm_solve then does the same arithmetic, in the same
+ * order, as forming them anew for each mu did, so the steps are the
+ * same bits at a fraction of the cost.  Returns 0, or 1 when J^T J has
+ * no positive diagonal entry (then no mu gives a step). */
+typedef struct lm_normal {
+    double A[NMAX * NMAX], g[NMAX], d[NMAX];
+} lm_normal;
+
+KO_INLINE int lm_normal_eq(int n, const double *J, const double *f,
+                           lm_normal *ne)
 {
-    double A[NMAX * NMAX], g[NMAX];
+    double *A = ne->A;
     for (int i = 0; i < n; i++) {
         double s = 0.0;
         for (int k = 0; k < n; k++)
             s += J[k * n + i] * f[k];
-        g[i] = -s;
+        ne->g[i] = -s;
         for (int j = 0; j <= i; j++) {
             double a = 0.0;
             for (int k = 0; k < n; k++)
@@ -151,37 +163,45 @@ KO_INLINE int lm_step(int n, const double *J, const double *f, double mu,
         return 1;
     for (int i = 0; i < n; i++) {
         double d = A[i * n + i];
-        if (d < 1e-12 * dmax)
-            d = 1e-12 * dmax; /* a column that vanishes still gets damped */
-        A[i * n + i] += mu * d;
+        ne->d[i] = d < 1e-12 * dmax ? 1e-12 * dmax : d;
     }
-    /* Cholesky, lower triangle in place. */
+    return 0;
+}
+
+/* Solves (J^T J + mu D) dx = -J^T f from the normal equations by
+ * Cholesky, the factor L written beside them (they stay for the next
+ * mu).  Returns 0, or 1 if the matrix is not positive definite. */
+KO_INLINE int lm_solve(int n, const lm_normal *ne, double mu, double *dx)
+{
+    double L[NMAX * NMAX];
+    const double *A = ne->A;
+    /* Cholesky of the damped matrix, lower triangle */
     for (int j = 0; j < n; j++) {
-        double s = A[j * n + j];
+        double s = A[j * n + j] + mu * ne->d[j];
         for (int k = 0; k < j; k++)
-            s -= A[j * n + k] * A[j * n + k];
+            s -= L[j * n + k] * L[j * n + k];
         if (!(s > 0.0))
             return 1;
         double l = sqrt(s);
-        A[j * n + j] = l;
+        L[j * n + j] = l;
         for (int i = j + 1; i < n; i++) {
             double t = A[i * n + j];
             for (int k = 0; k < j; k++)
-                t -= A[i * n + k] * A[j * n + k];
-            A[i * n + j] = t / l;
+                t -= L[i * n + k] * L[j * n + k];
+            L[i * n + j] = t / l;
         }
     }
     for (int i = 0; i < n; i++) {
-        double s = g[i];
+        double s = ne->g[i];
         for (int k = 0; k < i; k++)
-            s -= A[i * n + k] * dx[k];
-        dx[i] = s / A[i * n + i];
+            s -= L[i * n + k] * dx[k];
+        dx[i] = s / L[i * n + i];
     }
     for (int i = n - 1; i >= 0; i--) {
         double s = dx[i];
         for (int k = i + 1; k < n; k++)
-            s -= A[k * n + i] * dx[k];
-        dx[i] = s / A[i * n + i];
+            s -= L[k * n + i] * dx[k];
+        dx[i] = s / L[i * n + i];
     }
     return 0;
 }
@@ -317,8 +337,10 @@ KO_INLINE int newton(const int n, const ko_model *m, const ko_frame_ctx *ctx,
                 reason = rc == 2 ? KO_REASON_NONFINITE : KO_REASON_GEOMETRY;
                 break;
             }
+            lm_normal ne;
+            const int no_ne = lm_normal_eq(n, LU, f, &ne);
             for (double mu = 1e-4; !accepted && mu < 1e8; mu *= 10.0) {
-                if (lm_step(n, LU, f, mu, dx) != 0)
+                if (no_ne || lm_solve(n, &ne, mu, dx) != 0)
                     continue;
                 for (int i = 0; i < n; i++)
                     xt[i] = x[i] + dx[i];
@@ -388,6 +410,10 @@ KO_INLINE int lm(const int n, const ko_model *m, const ko_frame_ctx *ctx,
     double phi_check = HUGE_VAL;
     int since_check = 0;
     int rc, reason = KO_REASON_MAX_ITER;
+    /* the normal equations at x, formed again only after an accepted
+     * step moves x: a rejected step retries with a larger mu on them */
+    lm_normal ne;
+    int have_ne = 0, no_ne = 0;
 
     memset(info, 0, sizeof *info);
     project(n, lb, ub, x);
@@ -407,7 +433,11 @@ KO_INLINE int lm(const int n, const ko_model *m, const ko_frame_ctx *ctx,
             return KO_OK;
         }
         info->iterations = it + 1;
-        if (lm_step(n, J, f, mu, dx) != 0) {
+        if (!have_ne) {
+            no_ne = lm_normal_eq(n, J, f, &ne);
+            have_ne = 1;
+        }
+        if (no_ne || lm_solve(n, &ne, mu, dx) != 0) {
             mu *= nu;
             nu *= 2.0;
             if (mu > 1e20) {
@@ -441,6 +471,7 @@ KO_INLINE int lm(const int n, const ko_model *m, const ko_frame_ctx *ctx,
             memcpy(x, xt, (size_t)n * sizeof *x);
             memcpy(f, ft, (size_t)n * sizeof *f);
             memcpy(J, Jt, (size_t)(n * n) * sizeof *J);
+            have_ne = 0; /* a new J: its own normal equations */
             /* no real progress over 50 accepted steps: stalled */
             if (++since_check >= 50) {
                 if (pt > (1.0 - 1e-6) * phi_check) {
