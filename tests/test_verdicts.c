@@ -118,6 +118,34 @@ static void bulged_trochleas_are_assembled_by_homotopy(void **state)
     }
 }
 
+/* A design of a 100,000-design Sobol search whose homotopy path (steps
+ * s = 1/8, 3/8, 5/8, 7/8) fails the step to s = 1, then reaches 15/16
+ * and from there s = 1.  The halved step after the first failure still
+ * ends at 1, the same solve as the one that failed, and is not run
+ * again; the solve at 1 from 15/16 is a new one and must run.  The root
+ * it finds lies on a branch that folds before the third frame. */
+static void a_homotopy_reaches_its_end_after_failing_there_once(void **state)
+{
+    (void)state;
+    cli_result e = cli_run(
+        "evaluate", DESIGN, "--set", "hinge.x=2.9763037644326689", "--set",
+        "hinge.y=5.8635526057332754", "--set",
+        "ligament.length=7.2848671811167147", "--set",
+        "shape.distal=-0.045432842411100863", "--set",
+        "shape.trochlea=0.057962684966623781", NULL);
+    assert_int_equal(e.status, 1);
+    char buf[64];
+    const char *row = strchr(e.out, '\n') + 1;
+    assert_string_equal(
+        sfield(row, csv_column(e.out, "assembly"), buf, sizeof buf),
+        "homotopy");
+    assert_string_equal(
+        sfield(row, csv_column(e.out, "reason"), buf, sizeof buf),
+        "branch_jump");
+    assert_true(field(row, csv_column(e.out, "frames_converged")) == 2);
+    cli_free(&e);
+}
+
 static void a_stopped_sweep_counts_failed_and_unreached_frames(void **state)
 {
     (void)state;
@@ -683,6 +711,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(bulged_trochleas_are_assembled_by_homotopy),
+        cmocka_unit_test(a_homotopy_reaches_its_end_after_failing_there_once),
         cmocka_unit_test(a_stopped_sweep_counts_failed_and_unreached_frames),
         cmocka_unit_test(a_fold_is_named_with_its_angle),
         cmocka_unit_test(an_allowed_fold_jumps_to_the_other_branch),

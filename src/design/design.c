@@ -330,6 +330,12 @@ static void scale_forces(const ko_model_class *cls, double *x, double by)
  * path depends only on v and the problem: never on the thread or on the
  * designs evaluated before.  Returns 1 with x the root for v, 0 when the
  * path could not be followed, or < 0 (no memory, a fatal model error).
+ *
+ * A step that would end beyond s = 1 ends at 1: when such a step fails
+ * and its half still reaches 1, the next solve would be that same solve
+ * again (the same design v, the same predictor from the same two roots)
+ * and fail the same way, so it counts as a solve and a failure without
+ * being run (about 1 in 40 of the solves of kneeopt_bench_designs).
  */
 enum { HOMOTOPY_SOLVES = 48, OVERLAP_STRIDE = 30 };
 
@@ -350,13 +356,17 @@ static int assemble_homotopy(const ko_problem *p, const double *v,
     memcpy(xb, d->x0_warm, (size_t)nx * sizeof *xb);
     scale_forces(p->cls, xb, solve_load(p, p->fq) / p->fq);
     double fq_end = p->fq;
+    double failed_s = -1.0; /* the s of a failure since the last success */
     for (int solves = 0; solves < HOMOTOPY_SOLVES && sb < 1.0; solves++) {
         double s = sb + ds >= 1.0 ? 1.0 : sb + ds, fq;
         for (int i = 0; i < d->nvars; i++)
             vs[i] = s == 1.0 ? v[i] : v0[i] + s * (v[i] - v0[i]);
         int ok = 0;
         ko_model *m = NULL;
-        if (apply_design(p, vs, ws->hparams, &fq, err, sizeof err) == KO_OK) {
+        if (s == failed_s) {
+            /* the solve that just failed, again (see above) */
+        } else if (apply_design(p, vs, ws->hparams, &fq, err, sizeof err) ==
+                   KO_OK) {
             int st = ko_model_create(p->cls, ws->hparams, &m, err, sizeof err);
             if (st == KO_ERR_NOMEM)
                 return st;
@@ -385,8 +395,11 @@ static int assemble_homotopy(const ko_problem *p, const double *v,
             sb = s;
             memcpy(xb, xt, sizeof xb);
             ds = fmin(2.0 * ds, 0.25);
-        } else if ((ds *= 0.5) < 1.0 / 256.0) {
-            return 0;
+            failed_s = -1.0;
+        } else {
+            failed_s = s;
+            if ((ds *= 0.5) < 1.0 / 256.0)
+                return 0;
         }
     }
     if (sb < 1.0)
