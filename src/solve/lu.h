@@ -12,16 +12,20 @@
 /* The kernels below take the system size n as an argument and are forced
  * inline into one copy per model size (7: hinged, 9: natural) plus a
  * generic one, so that the compiler sees n as a constant and unrolls the
- * 7x7 loops: this halves the cost of a frame. */
+ * 7x7 loops: this halves the cost of a frame.  KO_NOINLINE keeps a rare
+ * path's copy out of its hot caller. */
 #if defined(__GNUC__) && !defined(__clang__)
 #define KO_INLINE static inline __attribute__((always_inline))
+#define KO_NOINLINE static __attribute__((noinline))
 #define KO_PRAGMA_(x) _Pragma(#x)
 #define KO_UNROLL KO_PRAGMA_(GCC unroll 16)
 #elif defined(__clang__)
 #define KO_INLINE static inline __attribute__((always_inline))
+#define KO_NOINLINE static __attribute__((noinline))
 #define KO_UNROLL _Pragma("unroll")
 #else
 #define KO_INLINE static inline
+#define KO_NOINLINE static
 #define KO_UNROLL
 #endif
 

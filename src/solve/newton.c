@@ -242,6 +242,64 @@ static void finish(const ko_model *m, const ko_frame_ctx *ctx, const double *lb,
     }
 }
 
+/* Newton's fallback: LM steps from x on the Jacobian J there (f the
+ * residual, phi the merit), damped by mu = 1e-4, 1e-3, ... 1e7 in turn;
+ * the first trial point that lowers the merit is accepted into xt, ft,
+ * *pt and *mt.  Returns 1 when one was, 0 when none, KO_ERR_INTERNAL on
+ * a fatal model error; counts the evaluations in info->nfev. */
+KO_INLINE int lm_fallback(const int n, const ko_model *m,
+                          const ko_frame_ctx *ctx, const double *w,
+                          const double *lb, const double *ub, const double *x,
+                          const double *J, const double *f, double phi,
+                          double *xt, double *ft, double *pt, double *mt,
+                          ko_solve_info *info)
+{
+    double dx[NMAX];
+    lm_normal ne;
+    const int no_ne = lm_normal_eq(n, J, f, &ne);
+    for (double mu = 1e-4; mu < 1e8; mu *= 10.0) {
+        if (no_ne || lm_solve(n, &ne, mu, dx) != 0)
+            continue;
+        for (int i = 0; i < n; i++)
+            xt[i] = x[i] + dx[i];
+        project(n, lb, ub, xt);
+        int rc = eval(n, m, ctx, w, xt, ft, NULL, pt, mt, NULL);
+        info->nfev++;
+        if (rc < 0)
+            return KO_ERR_INTERNAL;
+        if (rc == 0 && *pt < phi)
+            return 1;
+    }
+    return 0;
+}
+
+/* The fallback out of line, one copy per model size as newton_7 and
+ * newton_9: its normal equations and Cholesky factor (1.4 kB) inlined
+ * into newton() enlarged the stack frame of the loop every frame runs
+ * from 5.1 to 7.6 kB, and a design took about 2 % more CPU time for
+ * 1.4 % fewer instructions (kneeopt_bench_designs, 1 thread). */
+#define KO_FALLBACK_ARGS                                                       \
+    const ko_model *m, const ko_frame_ctx *ctx, const double *w,               \
+        const double *lb, const double *ub, const double *x, const double *J,  \
+        const double *f, double phi, double *xt, double *ft, double *pt,       \
+        double *mt, ko_solve_info *info
+KO_NOINLINE int lm_fallback_7(KO_FALLBACK_ARGS)
+{
+    return lm_fallback(7, m, ctx, w, lb, ub, x, J, f, phi, xt, ft, pt, mt,
+                       info);
+}
+KO_NOINLINE int lm_fallback_9(KO_FALLBACK_ARGS)
+{
+    return lm_fallback(9, m, ctx, w, lb, ub, x, J, f, phi, xt, ft, pt, mt,
+                       info);
+}
+KO_NOINLINE int lm_fallback_n(KO_FALLBACK_ARGS)
+{
+    return lm_fallback(m->cls->nx, m, ctx, w, lb, ub, x, J, f, phi, xt, ft,
+                       pt, mt, info);
+}
+#undef KO_FALLBACK_ARGS
+
 KO_INLINE int newton(const int n, const ko_model *m, const ko_frame_ctx *ctx,
                      const double *w, const double *lb, const double *ub,
                      double *x, const ko_solver_opts *opts, ko_solve_info *info)
@@ -337,21 +395,14 @@ KO_INLINE int newton(const int n, const ko_model *m, const ko_frame_ctx *ctx,
                 reason = rc == 2 ? KO_REASON_NONFINITE : KO_REASON_GEOMETRY;
                 break;
             }
-            lm_normal ne;
-            const int no_ne = lm_normal_eq(n, LU, f, &ne);
-            for (double mu = 1e-4; !accepted && mu < 1e8; mu *= 10.0) {
-                if (no_ne || lm_solve(n, &ne, mu, dx) != 0)
-                    continue;
-                for (int i = 0; i < n; i++)
-                    xt[i] = x[i] + dx[i];
-                project(n, lb, ub, xt);
-                rc = eval(n, m, ctx, w, xt, ft, NULL, &pt, &mt, NULL);
-                info->nfev++;
-                if (rc < 0)
-                    return KO_ERR_INTERNAL;
-                if (rc == 0 && pt < phi)
-                    accepted = 1;
-            }
+            accepted = n == 7   ? lm_fallback_7(m, ctx, w, lb, ub, x, LU, f, phi,
+                                                xt, ft, &pt, &mt, info)
+                       : n == 9 ? lm_fallback_9(m, ctx, w, lb, ub, x, LU, f, phi,
+                                                xt, ft, &pt, &mt, info)
+                                : lm_fallback_n(m, ctx, w, lb, ub, x, LU, f, phi,
+                                                xt, ft, &pt, &mt, info);
+            if (accepted < 0)
+                return KO_ERR_INTERNAL;
             if (!accepted)
                 break;
             full = 0;
