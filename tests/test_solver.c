@@ -425,8 +425,8 @@ static int f_lying_jacobian(double th, const double *x, double *f, double *J)
 
 /* A solve's iterate, counts and residual, against those recorded from
  * the solver before the normal equations were shared between dampings
- * (bit for bit: the arithmetic is +, -, *, / and sqrt, exact in IEEE
- * 754, and the build fuses no multiply-add). */
+ * (bit for bit: the arithmetic is +, -, *, / and sqrt, each correctly
+ * rounded in IEEE 754, and the build fuses no multiply-add). */
 typedef struct recorded {
     double x[2], residual;
     int iterations, nfev, converged, reason;

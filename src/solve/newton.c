@@ -169,8 +169,8 @@ KO_INLINE int lm_normal_eq(int n, const double *J, const double *f,
 }
 
 /* Solves (J^T J + mu D) dx = -J^T f from the normal equations by
- * Cholesky, the factor L written beside them (they stay for the next
- * mu).  Returns 0, or 1 if the matrix is not positive definite. */
+ * Cholesky, the factor L in an array of its own (the normal equations
+ * are only read, and stay for the next mu).  Returns 0, or 1 if the matrix is not positive definite. */
 KO_INLINE int lm_solve(int n, const lm_normal *ne, double mu, double *dx)
 {
     double L[NMAX * NMAX];
