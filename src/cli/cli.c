@@ -445,16 +445,24 @@ const char *ko_args_next(ko_args *a, const char *with_value)
     return a->name;
 }
 
+/* A usage error's message after its prefix, and the hint: the exit
+ * status of a usage error. */
+static int usage_tail(FILE *err, const char *cmd, const char *fmt, va_list ap)
+{
+    vfprintf(err, fmt, ap);
+    fprintf(err, "\nTry 'kneeopt %s%s--help' for more information.\n",
+            cmd ? cmd : "", cmd ? " " : "");
+    return KO_EXIT_USAGE;
+}
+
 int ko_cli_usage_error(FILE *err, const char *cmd, const char *fmt, ...)
 {
     va_list ap;
     fprintf(err, "kneeopt: error: ");
     va_start(ap, fmt);
-    vfprintf(err, fmt, ap);
+    int rc = usage_tail(err, cmd, fmt, ap);
     va_end(ap);
-    fprintf(err, "\nTry 'kneeopt %s%s--help' for more information.\n",
-            cmd ? cmd : "", cmd ? " " : "");
-    return KO_EXIT_USAGE;
+    return rc;
 }
 
 int ko_cli_value_error(FILE *err, const char *cmd, const char *opt,
@@ -466,11 +474,9 @@ int ko_cli_value_error(FILE *err, const char *cmd, const char *opt,
     else
         fprintf(err, "kneeopt: error: %s %s: ", opt, *value ? value : "''");
     va_start(ap, fmt);
-    vfprintf(err, fmt, ap);
+    int rc = usage_tail(err, cmd, fmt, ap);
     va_end(ap);
-    fprintf(err, "\nTry 'kneeopt %s%s--help' for more information.\n",
-            cmd ? cmd : "", cmd ? " " : "");
-    return KO_EXIT_USAGE;
+    return rc;
 }
 
 int ko_cli_common_opt(const ko_args *a, const char *o, ko_cli_common *c,
