@@ -46,8 +46,8 @@
  * and overflows only for residuals above 3e53, some 1e48 times that
  * scale, which leaves room for the far iterates of a poor start.
  * Measured on hinged_thesis.yaml (one weight set, Fr or alpha): 1e101
- * to 1e150 stall its frames, 1e155 and above (1e308 was accepted
- * before) make all 451 nonfinite; simulate of hinged_simulator.yaml
+ * to 1e150 stall its frames, from 1e153 (Fr) or 1e155 (alpha) on
+ * (1e308 was accepted before) all 451 are nonfinite; simulate of hinged_simulator.yaml
  * with calibration 1e12 and Fr's weight 1e100 has no nonfinite frame
  * either.  The bound only keeps the arithmetic
  * finite: weights far below it are useless too, since tolerance /
