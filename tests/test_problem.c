@@ -170,7 +170,7 @@ static void weights_that_overflow_are_refused(void **state)
     assert_int_equal(r.status, 2);
     assert_non_null(strstr(r.err, "--set solver.weights.alpha"));
     assert_non_null(strstr(r.err, "overflow"));
-    /* only ~1e155 and above make frames nonfinite (1e101..1e150 stall
+    /* only ~1e153 (Fr) to 1e155 (alpha) and above make frames nonfinite (1e101..1e150 stall
      * them): the refusal must not claim every frame would be */
     assert_null(strstr(r.err, "nonfinite"));
     cli_free(&r);
