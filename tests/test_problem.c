@@ -170,8 +170,9 @@ static void weights_that_overflow_are_refused(void **state)
     assert_int_equal(r.status, 2);
     assert_non_null(strstr(r.err, "--set solver.weights.alpha"));
     assert_non_null(strstr(r.err, "overflow"));
-    /* only ~1e153 (Fr) to 1e155 (alpha) and above make frames nonfinite (1e101..1e150 stall
-     * them): the refusal must not claim every frame would be */
+    /* only weights from ~1e153 (Fr) or 1e155 (alpha) on make frames
+     * nonfinite (1e101..1e150 stall them): the refusal must not claim
+     * every frame would be */
     assert_null(strstr(r.err, "nonfinite"));
     cli_free(&r);
     r = cli_run("sweep", THESIS, "--set", "solver.weights.alpha=1e100", NULL);
