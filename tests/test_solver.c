@@ -493,6 +493,106 @@ static void lm_dampings_reuse_the_normal_equations_bit_for_bit(void **state)
     assert_recorded(z, &info, &rosen);
 }
 
+/* A residual that does not depend on x[1] (the Jacobian's second column
+ * vanishes) and whose third row is twice its first: the roots are the
+ * line x0 = 1, x2 = 2, whatever x1.  Newton's J is singular, so every
+ * step is an LM one, Newton's fallback or LM's own. */
+static int f_dead_unknown(double th, const double *x, double *f, double *J)
+{
+    (void)th;
+    f[0] = x[0] + x[2] - 3.0;
+    f[1] = x[0] - x[2] + 1.0;
+    f[2] = 2.0 * (x[0] + x[2] - 3.0);
+    if (J) {
+        static const double Jc[9] = {1, 0, 1, 1, 0, -1, 2, 0, 2};
+        memcpy(J, Jc, sizeof Jc);
+    }
+    return 0;
+}
+
+/* The LM damping's diagonal is diag(J^T J) floored at 1e-12 of its
+ * largest entry: a vanishing column has J^T J_jj = 0, and damping it by
+ * mu * J^T J_jj would leave J^T J + mu D singular for every mu (no LM
+ * step at all, Newton and LM both give up as singular).  With the floor
+ * the dead unknown gets the damping alone: its gradient and its coupling
+ * to the others are exact zeros, so its step is exactly 0, and the live
+ * ones converge as on a regular system.  Both solvers must reach the
+ * root line without moving x1.  (Guards the floor: with mu * A_jj in
+ * lm_solve in place of mu * d_j this test fails.) */
+static void lm_damping_floor_steps_past_an_unknown_the_residual_ignores(
+    void **state)
+{
+    (void)state;
+    solver_fn solvers[2] = {ko_newton_solve, ko_lm_solve};
+    const char *snames[2] = {"newton", "lm"};
+    for (int s = 0; s < 2; s++) {
+        toy t = {.n = 3, .f = f_dead_unknown};
+        ko_model_class c = toy_class(3);
+        ko_model m = {&c, &t};
+        double x[3] = {0.0, 5.0, 0.0}, w[3] = {1, 1, 1};
+        double lb[3] = {-1e9, -1e9, -1e9}, ub[3] = {1e9, 1e9, 1e9};
+        ko_solver_opts o;
+        ko_solver_opts_resolve(NULL, &o);
+        ko_solve_info info;
+        assert_int_equal(solvers[s](&m, 0, 1, w, lb, ub, x, &o, &info), KO_OK);
+        if (!info.converged)
+            fprintf(stderr, "%s: %s after %d iterations\n", snames[s],
+                    ko_reason_token(info.reason), info.iterations);
+        assert_true(info.converged);
+        assert_int_equal(info.reason, KO_REASON_OK);
+        assert_true(fabs(x[0] - 1.0) < 1e-8 && fabs(x[2] - 2.0) < 1e-8);
+        assert_true(x[1] == 5.0); /* the dead unknown did not move */
+    }
+}
+
+/* Two equal rows with two equal columns of 2^-532: the roots are the line
+ * x0 + x1 = 2, J is singular, and J^T J = 2^-1063 [[1, 1], [1, 1]] is
+ * subnormal (2048 units of 2^-1074 in each entry). */
+static int f_subnormal_normal_eq(double th, const double *x, double *f,
+                                 double *J)
+{
+    (void)th;
+    const double c = 0x1p-532;
+    f[0] = f[1] = c * (x[0] + x[1] - 2.0);
+    if (J)
+        J[0] = J[1] = J[2] = J[3] = c;
+    return 0;
+}
+
+/* Newton's fallback goes on to the next damping when the Cholesky of
+ * J^T J + mu D fails for one.  With finite J of normal size that cannot
+ * happen: D >= diag(J^T J) and mu >= 1e-4 keep the scaled matrix's least
+ * eigenvalue near 1e-4, far above the rounding of forming and factoring
+ * it (Higham, Accuracy and Stability, thm 10.7).  It does happen when
+ * J^T J is subnormal, where rounding is absolute: here mu = 1e-4 adds 0.2
+ * of a unit to 2048 (rounds to nothing) and the rounded L_10^2 leaves no
+ * positive pivot, while mu = 1e-3 adds 2 units and factors.  Its step,
+ * 2 / (2 + mu) (1, 1) = 0.9995 (1, 1) in exact arithmetic and (0.99902,
+ * 1) as rounded in subnormals, lands within 1e-3 of the root line and
+ * lowers the merit, so the fallback must take it (ftol 1e-300 keeps the
+ * residual, 1.5e-160 at x = 0, above the tolerance).  (Guards the
+ * fallback's `continue`: a `break` there returns no step, and x stays
+ * at 0.  It needs IEEE 754's gradual underflow, the default: a build that
+ * flushed subnormals to zero would see J^T J = 0 and no step at all.) */
+static void newton_fallback_tries_the_next_damping_when_one_fails(void **state)
+{
+    (void)state;
+    toy t = {.n = 2, .f = f_subnormal_normal_eq};
+    ko_model_class c = toy_class(2);
+    ko_model m = {&c, &t};
+    double x[2] = {0.0, 0.0}, w[2] = {1, 1};
+    double lb[2] = {-1e9, -1e9}, ub[2] = {1e9, 1e9};
+    ko_solver_opts o;
+    const ko_solver_opts in = {.ftol = 1e-300};
+    assert_int_equal(ko_solver_opts_resolve(&in, &o), KO_OK);
+    ko_solve_info info;
+    assert_int_equal(ko_newton_solve(&m, 0, 1, w, lb, ub, x, &o, &info), KO_OK);
+    const double step = 2.0 / (2.0 + 1e-3);
+    assert_true(fabs(x[0] - step) < 1e-3 && fabs(x[1] - step) < 1e-3);
+    assert_true(fabs(x[0] + x[1] - 2.0) < 1e-3);
+    assert_true(info.residual < 1e-2 * 0x1p-531); /* from 2^-531 at x = 0 */
+}
+
 /* ---------------------------------------------------------------- sweeps */
 
 /* x = cbrt(theta + 1) - 1: a smooth path; the predictor should make every
@@ -668,6 +768,9 @@ int main(void)
         cmocka_unit_test(solvers_fail_cleanly_without_a_root),
         cmocka_unit_test(solver_options_fill_defaults_and_reject_bad_values),
         cmocka_unit_test(lm_dampings_reuse_the_normal_equations_bit_for_bit),
+        cmocka_unit_test(
+            lm_damping_floor_steps_past_an_unknown_the_residual_ignores),
+        cmocka_unit_test(newton_fallback_tries_the_next_damping_when_one_fails),
         cmocka_unit_test(sweep_follows_a_smooth_path_with_few_iterations),
         cmocka_unit_test(
             sweep_predicts_a_quartic_path_from_its_last_five_states),
