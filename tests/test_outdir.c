@@ -570,6 +570,24 @@ static void links_fifos_and_storeless_resumes_are_refused(void **state)
     kept = slurp_file(q);
     assert_string_equal(kept, "index\n7\n");
     free(kept);
+    /* a link among curves/design_N.csv of a run continued: refused now,
+     * not by the refresh after the work (exit 1, the target kept) */
+    char run[300], cp[800];
+    snprintf(run, sizeof run, "%s/links_curves", tmpdir);
+    r = cli_run("optimize", DESIGN, "-o", run, "--budget", "40", "-q", NULL);
+    assert_int_equal(r.status, 0);
+    cli_free(&r);
+    snprintf(cp, sizeof cp, "%s/curves/design_000000.csv", run);
+    unlink(cp);
+    assert_int_equal(symlink(p, cp), 0);
+    r = cli_run("optimize", DESIGN, "-o", run, "--budget", "60", "-q",
+                "--resume", NULL);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "design_000000.csv is a symbolic link"));
+    cli_free(&r);
+    kept = slurp_file(p);
+    assert_string_equal(kept, "mine\n");
+    free(kept);
 }
 
 /* An output that cannot be written (its directory missing, or a regular

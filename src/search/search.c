@@ -1282,6 +1282,36 @@ static int claim_dir(const ko_problem *p, const ko_search_opts *o, char *err,
         else if (!other)
             other = run_outputs[i], have_other = 1;
     }
+    /* A design's curves are written by the same rename, in the refresh
+     * after the work: a link (or FIFO) among the design_N.csv of a run
+     * continued would fail it then, so it is refused now, as the run's
+     * other outputs are (--force, the other way, removes them). */
+    if (o->resume) {
+        char sub[1100];
+        snprintf(sub, sizeof sub, "%s/curves", o->dir);
+        DIR *cd = opendir(sub);
+        struct dirent *e;
+        while (cd && (e = readdir(cd)) != NULL) {
+            unsigned long long id;
+            char tail[8], cpath[1400];
+            struct stat sb;
+            if (sscanf(e->d_name, "design_%llu%7s", &id, tail) != 2 ||
+                strcmp(tail, ".csv") != 0)
+                continue;
+            snprintf(cpath, sizeof cpath, "%s/%s", sub, e->d_name);
+            if (lstat(cpath, &sb) == 0 && !S_ISREG(sb.st_mode)) {
+                snprintf(err, errlen,
+                         "%s is %s; kneeopt writes only regular files "
+                         "there and follows no links: move it away or "
+                         "choose another directory",
+                         cpath, ko_file_kind(sb.st_mode));
+                closedir(cd);
+                return KO_ERR_INPUT;
+            }
+        }
+        if (cd)
+            closedir(cd);
+    }
     if (o->resume && !have_store && have_other) {
         /* nothing to continue, and a fresh run would replace the outputs
          * there: refuse as a new run without --force is refused */
