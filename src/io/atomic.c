@@ -147,7 +147,8 @@ int ko_afile_open(const char *path, ko_afile **out, char *err, size_t errlen)
                     "cannot write '%s': it is a symbolic link (outputs are "
                     "written to a temporary renamed onto the name, which would "
                     "replace the link and leave its target unwritten); give "
-                    "the target's own path, or '-' for standard output",
+                    "the target's own path (or '-' where the option takes "
+                    "standard output)",
                     path);
             afile_free(f);
             return KO_ERR_IO;
