@@ -697,6 +697,14 @@ static int cmp_u64(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* Is `name` a design's curve file, design_N.csv?  *id becomes N. */
+static int is_curve_file(const char *name, unsigned long long *id)
+{
+    char tail[8];
+    return sscanf(name, "design_%llu%7s", id, tail) == 2 &&
+           strcmp(tail, ".csv") == 0;
+}
+
 /* Removes dir/curves/design_N.csv for every N not in keep[0..nkeep-1]
  * (sorted; NULL keeps none); with rm also the folder (then empty, unless
  * the user put files of their own in it). */
@@ -709,10 +717,9 @@ static void remove_curves_but(const char *dir, const uint64_t *keep,
     struct dirent *e;
     while (d && (e = readdir(d)) != NULL) {
         unsigned long long id;
-        char tail[8], path[1400];
+        char path[1400];
         uint64_t key;
-        if (sscanf(e->d_name, "design_%llu%7s", &id, tail) != 2 ||
-            strcmp(tail, ".csv") != 0)
+        if (!is_curve_file(e->d_name, &id))
             continue;
         key = id;
         if (keep && bsearch(&key, keep, nkeep, sizeof *keep, cmp_u64))
@@ -1293,10 +1300,9 @@ static int claim_dir(const ko_problem *p, const ko_search_opts *o, char *err,
         struct dirent *e;
         while (cd && (e = readdir(cd)) != NULL) {
             unsigned long long id;
-            char tail[8], cpath[1400];
+            char cpath[1400];
             struct stat sb;
-            if (sscanf(e->d_name, "design_%llu%7s", &id, tail) != 2 ||
-                strcmp(tail, ".csv") != 0)
+            if (!is_curve_file(e->d_name, &id))
                 continue;
             snprintf(cpath, sizeof cpath, "%s/%s", sub, e->d_name);
             if (lstat(cpath, &sb) == 0 && !S_ISREG(sb.st_mode)) {
