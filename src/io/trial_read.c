@@ -73,14 +73,16 @@ static int channel_range(int c, double *lo, double *hi, const char **what)
 {
     switch (c) {
     case KO_CH_THETA:
-        *lo = -90.0, *hi = 180.0, *what = "the flexion range a problem may sweep";
+        *lo = -90.0, *hi = 180.0;
+        *what = "the flexion range a problem may sweep";
         return 1;
     case KO_CH_ALPHA:
         *lo = -360.0, *hi = 360.0, *what = "a turn either way";
         return 1;
     case KO_CH_FQ:
     case KO_CH_FR:
-        *lo = -1e12, *hi = 1e12, *what = "forces up to quadriceps.force's limit";
+        *lo = -1e12, *hi = 1e12;
+        *what = "forces up to quadriceps.force's limit";
         return 1;
     case KO_CH_MAPL:
         *lo = -1e3, *hi = 1e3, *what = "moment arms up to 10 m";
@@ -90,16 +92,24 @@ static int channel_range(int c, double *lo, double *hi, const char **what)
     }
 }
 
-/* KO_OK if sample x of series c (converted) is in its channel's range,
- * else KO_ERR_INPUT with "AT: NAME X UNIT is outside LO to HI UNIT
- * (WHY)" in err, AT naming the file and the line or variable. */
-static int check_range(int c, double x, const char *at, char *err,
-                       size_t errlen)
+/* Is sample x of series c (converted) in its channel's range? */
+static int in_range(int c, double x)
 {
     double lo, hi;
     const char *what;
-    if (!channel_range(c, &lo, &hi, &what) || (x >= lo && x <= hi))
-        return KO_OK;
+    return !channel_range(c, &lo, &hi, &what) || (x >= lo && x <= hi);
+}
+
+/* KO_ERR_INPUT, with "AT: NAME X UNIT is outside LO to HI UNIT (WHY)" in
+ * err, for a sample x of series c that is not in_range; AT names the file
+ * and the line or variable (formatted only then: the check runs on every
+ * sample). */
+static int range_error(int c, double x, const char *at, char *err,
+                       size_t errlen)
+{
+    double lo = 0.0, hi = 0.0;
+    const char *what = "";
+    channel_range(c, &lo, &hi, &what);
     snprintf(err, errlen, "%s: %s %g %s is outside %g to %g %s (%s)", at,
              ko_channel_name(c), x, ko_channel_unit(c), lo, hi,
              ko_channel_unit(c), what);
@@ -357,11 +367,13 @@ int ko_trial_parse_csv(const char *path, const char *text, size_t len,
                 st = KO_ERR_INPUT;
                 goto done;
             }
-            char at[1100];
-            snprintf(at, sizeof at, "%s:%d: column %d", path, it.lineno,
-                     col[c] + 1);
-            if ((st = check_range(c, x, at, err, errlen)) != KO_OK)
+            if (!in_range(c, x)) {
+                char at[1100];
+                snprintf(at, sizeof at, "%s:%d: column %d", path, it.lineno,
+                         col[c] + 1);
+                st = range_error(c, x, at, err, errlen);
                 goto done;
+            }
             (c == KO_NCH ? raw->time : raw->ch[c])[n] = x;
         }
         lines[n] = it.lineno;
@@ -522,11 +534,11 @@ static int read_mat(const char *path, const char *text, size_t tlen,
                              path, name, i + 1, x,
                              isfinite(x) ? " once converted" : "");
                     st = KO_ERR_INPUT;
-                } else if (c < KO_NCH) {
+                } else if (c < KO_NCH && !in_range(c, fac * x)) {
                     char at[1100];
                     snprintf(at, sizeof at, "%s: variable '%s', sample %zu",
                              path, name, i + 1);
-                    st = check_range(c, fac * x, at, err, errlen);
+                    st = range_error(c, fac * x, at, err, errlen);
                 }
                 dst[i] = fac * x;
             }
